@@ -3,28 +3,92 @@
 //! A probabilistic programming language embedded in Rust for **structural causal models** and
 //! **causally-informed online POMDP planning** (CAR-DESPOT, Cannizzaro & Kunze).
 //!
-//! Write a model as an ordinary Rust function under `#[model]` with `sample!` and `observe!`
-//! sites; ask it observational (`condition`), interventional (`intervene`, Pearl's `do`) and
-//! exact or sampled questions (`enumerate`, `importance`).
+//! ## A two-minute tour
+//!
+//! **1. A model is a Rust function** under `#[model]` with named random sites. Ask it what you
+//! would *see* (`condition`) or what happens if you *act* (`intervene`, Pearl's `do`), exactly
+//! (`enumerate`) or by importance sampling (`importance`):
 //!
 //! ```
 //! use cardespot::prelude::*;
 //!
+//! /// Rain makes the sprinkler less likely; both wet the grass. The model returns the rain.
 //! #[model]
-//! fn coins(n: usize) -> usize {
-//!     let mut heads = 0;
-//!     for t in 0..n {
-//!         let c = sample!([t] => Bernoulli::new(0.5)?);
-//!         heads += usize::from(c);
-//!     }
-//!     heads
+//! fn garden() -> bool {
+//!     let rain = sample!(Bernoulli::new(0.2)?);
+//!     let sprinkler = sample!(Bernoulli::new(if rain { 0.01 } else { 0.4 })?);
+//!     let wet = sample!(Bernoulli::new(match (rain, sprinkler) {
+//!         (true, true) => 0.99, (true, false) => 0.8, (false, true) => 0.9, _ => 0.0,
+//!     })?);
+//!     rain
 //! }
 //!
-//! let exact = coins(3).condition(values! { "c[0]" => true }).enumerate()?;
-//! assert!((exact.probability(|h| *h == 3) - 0.25).abs() < 1e-12);
-//! assert!((exact.evidence() - 0.5).abs() < 1e-12);
+//! // Seeing the sprinkler on is evidence against rain; turning it on is not.
+//! let seen = garden().condition(values! { sprinkler => true }).enumerate()?;
+//! let done = garden().intervene(values! { sprinkler => true }).enumerate()?;
+//! assert!((done.probability(|rain| *rain) - 0.2).abs() < 1e-12);
+//! assert!((seen.probability(|rain| *rain) - 0.2 * 0.01 / (0.2 * 0.01 + 0.8 * 0.4)).abs() < 1e-12);
+//! // Wet grass makes rain more likely: an estimate within 4 standard errors of the exact one.
+//! let wet = garden().condition(values! { wet => true }).importance(20_000, 7)?;
+//! let p = wet.probability(|rain| *rain);
+//! let exact = 0.2 * 0.8019 / (0.2 * 0.8019 + 0.8 * 0.36);
+//! assert!((p.mean - exact).abs() < 4.0 * p.std_error);
 //! # Ok::<(), cardespot::Error>(())
 //! ```
+//!
+//! **2. A causal POMDP is a one-step SCM** with an action site, an observation and a reward
+//! ([`causal::CausalProblem`]). Read it interventionally (CAR-DESPOT's model) or
+//! observationally (OAR-DESPOT's), tabulated or sampled, and plan in the true world:
+//!
+//! ```
+//! use cardespot::causal::{CausalProblem, CausalStep};
+//! use cardespot::planner::{Budget, DefaultPolicyLowerBound, Despot, DespotConfig, MdpUpperBound, RandomPolicy};
+//! use cardespot::pomdp::{evaluate_in, EvalConfig, ExactUpdater, SimConfig};
+//! use cardespot::prelude::*;
+//!
+//! #[derive(Category, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+//! enum Act { Stay, Go }
+//!
+//! /// A hidden coin u makes the robot's reflex go, and makes going fail.
+//! #[model]
+//! fn step(s: bool) -> bool {
+//!     let u = sample!(Bernoulli::new(0.3)?);
+//!     let a = sample!(Categorical::<Act>::new(if u { &[0.1, 0.9] } else { &[0.8, 0.2] })?);
+//!     let moved = sample!(Bernoulli::new(match (a, u) {
+//!         (Act::Go, false) => 0.9, (Act::Go, true) => 0.2, (Act::Stay, _) => 0.0,
+//!     })?);
+//!     s || moved
+//! }
+//!
+//! let problem = CausalProblem::new(|s: &bool| step(*s))
+//!     .action::<Act>("a")
+//!     .observe(|_s, _a, next: &bool| *next)
+//!     .reward(|_s, a, next: &bool| if *next { 10.0 } else { 0.0 } - if a == Act::Go { 1.0 } else { 0.0 })
+//!     .terminal(|next: &bool| *next)
+//!     .initial_belief([(false, 1.0)])
+//!     .discount(0.9);
+//! let world = problem.interventional().tabulate([false])?;  // what acting really does
+//! let car = problem.interventional().tabulate([false])?;    // CAR-DESPOT's model
+//! let planner = || {
+//!     let cfg = DespotConfig { budget: Budget::Trials(50), depth: 10, ..DespotConfig::default() };
+//!     Despot::new(cfg, DefaultPolicyLowerBound::new(RandomPolicy), MdpUpperBound::new(&car).unwrap()).unwrap()
+//! };
+//! let cfg = EvalConfig { episodes: 50, sim: SimConfig { max_steps: 10, ..SimConfig::default() }, ..EvalConfig::default() };
+//! let eval = evaluate_in(&world, &car, planner, ExactUpdater::new, &cfg)?;
+//! assert_eq!(eval.terminated, 50); // CAR-DESPOT goes, and gets there
+//! # Ok::<(), cardespot::Error>(())
+//! ```
+//!
+//! **3. Any planner behind one trait.** [`planner::Despot`] and [`planner::Pomcp`] implement
+//! [`pomdp::Planner`]: `reset`, `plan` from a belief, `observe` what happened. Drive them from
+//! your own loop with your own world and filter (`examples/embed.rs`), or implement the trait
+//! for your own planner and reuse the simulator, the exact oracles and the causal bridge.
+//!
+//! **4. Learning.** A model generic over the scalar ([`real::Real`]) can be fitted to data by
+//! gradient: [`learn::fit_map`] finds the MAP of its continuous sites (`param!` sites without
+//! priors are maximum likelihood), and the fitted [`learn::Params`] plug back into the model.
+//!
+//! The README's two commands run the paper's experiment end to end and the test suite.
 //!
 //! ## Layers
 //!
@@ -35,7 +99,7 @@
 //! | [`infer`] | enumeration, importance sampling, tables |
 //! | [`pomdp`] | the `Pomdp` trait, particle beliefs, MDP value iteration, exact POMDP solvers, the episode simulator and parallel evaluation |
 //! | [`causal`] | the SCM–POMDP bridge: a `#[model]` step as a POMDP with interventional, observational or counterfactual transitions, tabulated or sampled |
-//! | [`planner`] | AR-DESPOT: scenarios, bounds, trials, backup, regularisation by blockers, anytime budgets |
+//! | [`planner`] | AR-DESPOT (scenarios, bounds, trials, regularisation by blockers, anytime budgets) and POMCP (UCB1, tree reuse, reinvigorated particle beliefs) |
 //! | [`models`] | ready models: GridWorldConfounded, Tiger, Tag, RockSample(n, k) |
 //!
 //! ## Design notes
@@ -47,6 +111,8 @@
 //!   handler, or a value of the wrong type, is an error.
 //! - Model arguments are copied into the run, so they must be `Copy`: pass large data by
 //!   reference (`world: &Grid`).
+
+#![warn(missing_docs)]
 
 extern crate self as cardespot;
 
@@ -69,6 +135,9 @@ pub mod __private;
 
 pub use cardespot_macros::{Category, model};
 pub use error::{Error, Result};
+/// The `nalgebra` crate of the vector types in the public API (`MultivariateNormal`'s
+/// `SVector`/`SMatrix`): `cardespot::nalgebra::Vector2`, at the version this crate uses.
+pub use nalgebra;
 /// The `rand` crate this one is built on (at the version its traits need): a user's own
 /// distribution draws with `cardespot::rand::RngExt`.
 pub use rand;

@@ -216,3 +216,23 @@ fn sites_in_loop_conditions_are_indexed() {
         .unwrap_err();
     assert!(e.to_string().contains("1 index component"), "{e}");
 }
+
+/// A type named like the model's default type (`Pose` for `fn pose`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Pose {
+    x: i64,
+}
+
+/// `#[model(name = …)]` names the model's type, so `fn pose` and `struct Pose` coexist.
+#[model(name = PoseModel)]
+fn pose(start: Pose) -> i64 {
+    let step = sample!(UniformInt::new(3)?);
+    start.x + step as i64
+}
+
+#[test]
+fn a_model_type_can_be_named() {
+    let m: PoseModel = pose(Pose { x: 10 });
+    let q = m.enumerate().unwrap();
+    assert!((q.probability(|x| *x == 11) - 1.0 / 3.0).abs() < 1e-12);
+}

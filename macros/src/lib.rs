@@ -2,6 +2,8 @@
 //!
 //! Use them through the `cardespot` crate, which re-exports them.
 
+#![warn(missing_docs)]
+
 mod category;
 mod deps;
 mod model;
@@ -11,6 +13,10 @@ use proc_macro::TokenStream;
 
 /// Turns a function with `sample!` and `observe!` sites into a model that any handler stack
 /// can run. See the `cardespot` crate documentation.
+///
+/// The function then returns the model, a `Copy` struct holding the arguments, whose type is
+/// the function's name in CamelCase (`grid_step` → `GridStep`); `#[model(name = StepModel)]`
+/// names it otherwise, for a module that already has a type of the default name.
 #[proc_macro_attribute]
 pub fn model(attr: TokenStream, item: TokenStream) -> TokenStream {
     model::expand(attr.into(), item.into()).into()

@@ -15,14 +15,15 @@ use crate::deps::{Deps, Env, root_ident};
 use crate::site::{ObserveArgs, SampleArgs, SiteArgs};
 
 pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
-    if !attr.is_empty() {
-        return syn::Error::new_spanned(attr, "`#[model]` takes no arguments").to_compile_error();
-    }
+    let type_name = match parse_type_name(attr) {
+        Ok(n) => n,
+        Err(e) => return e.to_compile_error(),
+    };
     let func: ItemFn = match syn::parse2(item) {
         Ok(f) => f,
         Err(e) => return e.to_compile_error(),
     };
-    match expand_fn(func) {
+    match expand_fn(func, type_name) {
         Ok(t) => t,
         Err(errors) => {
             let mut out = TokenStream::new();
@@ -31,6 +32,30 @@ pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
             }
             out
         }
+    }
+}
+
+/// The optional `name = TypeName` argument: the model type's name.
+fn parse_type_name(attr: TokenStream) -> syn::Result<Option<Ident>> {
+    if attr.is_empty() {
+        return Ok(None);
+    }
+    let usage = "`#[model]` takes one optional argument, `#[model(name = TypeName)]`: the name \
+                 of the model's type (by default the function's name in CamelCase, which clashes \
+                 with a type of that name in the same module)";
+    let meta: syn::MetaNameValue =
+        syn::parse2(attr.clone()).map_err(|_| syn::Error::new_spanned(&attr, usage))?;
+    if !meta.path.is_ident("name") {
+        return Err(syn::Error::new_spanned(&meta.path, usage));
+    }
+    match &meta.value {
+        Expr::Path(p) if p.qself.is_none() => p
+            .path
+            .get_ident()
+            .cloned()
+            .map(Some)
+            .ok_or_else(|| syn::Error::new_spanned(&meta.value, usage)),
+        other => Err(syn::Error::new_spanned(other, usage)),
     }
 }
 
@@ -555,7 +580,7 @@ fn result_ok_type(ty: &Type) -> Option<Type> {
     }
 }
 
-fn expand_fn(mut func: ItemFn) -> Result<TokenStream, Vec<syn::Error>> {
+fn expand_fn(mut func: ItemFn, type_name: Option<Ident>) -> Result<TokenStream, Vec<syn::Error>> {
     let mut errors = Vec::new();
     let sig = &func.sig;
     if let Some(a) = &sig.asyncness {
@@ -622,7 +647,8 @@ fn expand_fn(mut func: ItemFn) -> Result<TokenStream, Vec<syn::Error>> {
 
     let fn_name = sig.ident.clone();
     let fn_name_str = fn_name.to_string();
-    let struct_name = format_ident!("{}", camel_case(&fn_name_str), span = fn_name.span());
+    let struct_name = type_name
+        .unwrap_or_else(|| format_ident!("{}", camel_case(&fn_name_str), span = fn_name.span()));
     let sites_static = format_ident!("__CARDESPOT_SITES_{}", fn_name_str.to_uppercase());
     let graph_static = format_ident!("__CARDESPOT_GRAPH_{}", fn_name_str.to_uppercase());
     let handler = Ident::new("__cardespot_handler", Span::mixed_site());
@@ -675,9 +701,10 @@ fn expand_fn(mut func: ItemFn) -> Result<TokenStream, Vec<syn::Error>> {
 
     let vis = &func.vis;
     let attrs = &func.attrs;
-    let field_decls = fields
-        .iter()
-        .map(|(i, t, _)| quote_spanned!(t.span()=> pub #i: #t,));
+    let field_decls = fields.iter().map(|(i, t, _)| {
+        let doc = format!("The argument `{i}`.");
+        quote_spanned!(t.span()=> #[doc = #doc] pub #i: #t,)
+    });
     let params = fields.iter().map(|(i, t, _)| quote!(#i: #t));
     let field_names: Vec<&Ident> = fields.iter().map(|(i, _, _)| i).collect();
     let unpack = fields.iter().map(|(i, t, m)| {

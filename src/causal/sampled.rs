@@ -534,8 +534,8 @@ impl<P: CausalStep> Pomdp for SampledPomdp<P, Counterfactual> {
         )))
     }
 
-    /// The start states, each replicated to at least [`REFLEX_DRAWS`] particles in all, every
-    /// particle with a reflex drawn from an accepted run of the unintervened step (fixed
+    /// The start states, each replicated to at least `REFLEX_DRAWS` (256) particles in all,
+    /// every particle with a reflex drawn from an accepted run of the unintervened step (fixed
     /// streams): a sample of the start state and its reflex. A reflex rarer than about one in
     /// that many may be missing, and a world that starts with it leaves this belief depleted.
     fn initial_belief(&self) -> Vec<(Self::State, f64)> {

@@ -104,7 +104,7 @@ pub struct TableEntry<S, Z> {
 /// A causal POMDP over a finite list of states whose transitions and observations are
 /// tabulated under the semantics `Sem` ([`Interventional`](crate::causal::Interventional),
 /// [`Observational`](crate::causal::Observational),
-/// [`Counterfactual`](crate::causal::Counterfactual)); built by
+/// [`Counterfactual`]); built by
 /// [`Semantic::tabulate`](crate::causal::Semantic::tabulate).
 ///
 /// A step draws one outcome of its row with one uniform of the scenario's stream, so it is

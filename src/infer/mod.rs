@@ -58,10 +58,10 @@ pub trait Infer: Model<f64> + Sized {
         enumerate(self)
     }
 
-    /// Likelihood weighting with `particles` particles; see [`importance`].
+    /// Likelihood weighting with `particles` particles; see [`importance()`].
     ///
     /// # Errors
-    /// See [`importance`].
+    /// See [`importance()`].
     fn importance(&self, particles: usize, seed: u64) -> Result<Particles<Self::Output>> {
         importance(self, particles, seed)
     }

@@ -5,7 +5,7 @@
 //! # Which sites are parameters
 //!
 //! Every site whose distribution is continuous and learnable (it reports a
-//! [`Support`](crate::dist::Support)) and that no record observes is a parameter: the learner
+//! [`Support`]) and that no record observes is a parameter: the learner
 //! gives it a value, adds its prior's log density once per step, and optimises it in an
 //! unconstrained space ([`transform`](super::transform)). Every discrete site is per-record:
 //! observed when the record has it, summed out otherwise. A parameter's prior must not depend on

@@ -7,11 +7,11 @@ struct Pose {
 }
 
 #[model]
-fn pose() -> i32 {
+fn pose_model() -> i32 {
     let p = sample!(Delta::new(Pose { x: 0 }));
     p.x
 }
 
 fn main() {
-    let _ = pose();
+    let _ = pose_model();
 }
