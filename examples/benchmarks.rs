@@ -157,7 +157,7 @@ fn main() -> cardespot::Result<()> {
                             Despot::new(cfg, bounds.lower.clone(), bounds.upper.clone())
                         })?
                     } else {
-                        pomcp_run(&pool, &tag, &eval, &label, pomcp(90), &args.rollout)?
+                        pomcp_run(&pool, &tag, &tag, &eval, &label, pomcp(90), &args.rollout)?
                     }
                 }
                 "rs78" | "rs1111" => {
@@ -184,7 +184,7 @@ fn main() -> cardespot::Result<()> {
                             Despot::new(cfg, RockSampleEastBound, upper.clone())
                         })?
                     } else {
-                        pomcp_run(&pool, &rs, &eval, &label, pomcp(90), &args.rollout)?
+                        pomcp_run(&pool, &rs, &rs, &eval, &label, pomcp(90), &args.rollout)?
                     }
                 }
                 "gw-car" | "gw-oar" => {
@@ -210,12 +210,32 @@ fn main() -> cardespot::Result<()> {
                     let pc = pomcp(GRID_HORIZON);
                     if p == "gw-car" {
                         let model = problem.interventional().tabulate(grid.cells())?;
-                        grid_rows(&pool, &truth, &model, &eval, &label, despot, cfg, pc)?
+                        grid_rows(
+                            &pool,
+                            &truth,
+                            &model,
+                            &eval,
+                            &label,
+                            despot,
+                            cfg,
+                            pc,
+                            &args.rollout,
+                        )?
                     } else {
                         // The observational model has the world's states and actions but
                         // other transitions: planners plan with it, the world is the truth.
                         let model = problem.observational().tabulate(grid.cells())?;
-                        grid_rows(&pool, &truth, &model, &eval, &label, despot, cfg, pc)?
+                        grid_rows(
+                            &pool,
+                            &truth,
+                            &model,
+                            &eval,
+                            &label,
+                            despot,
+                            cfg,
+                            pc,
+                            &args.rollout,
+                        )?
                     }
                 }
                 other => {
@@ -298,20 +318,25 @@ where
         .without_states())
 }
 
-/// POMCP with random or MDP-policy rollouts on a model that is its own world.
-fn pomcp_run<M: cardespot::pomdp::FinitePomdp>(
+/// POMCP with random or MDP-policy rollouts (the MDP of its own model) on a model in a world.
+fn pomcp_run<W, M>(
     pool: &rayon::ThreadPool,
+    world: &W,
     model: &M,
     eval: &EvalConfig,
     label: &str,
     config: PomcpConfig,
     rollout: &str,
-) -> cardespot::Result<Evaluation<()>> {
+) -> cardespot::Result<Evaluation<()>>
+where
+    W: Pomdp,
+    M: cardespot::pomdp::FinitePomdp<Obs = W::Obs>,
+{
     match rollout {
-        "random" => run(pool, model, model, eval, label, || Pomcp::new(config)),
+        "random" => run(pool, world, model, eval, label, || Pomcp::new(config)),
         "mdp" => {
             let mdp = Arc::new(solve_mdp(model, 1e-6, 100_000)?);
-            run(pool, model, model, eval, label, || {
+            run(pool, world, model, eval, label, || {
                 Pomcp::with_rollout(config, ModeMdpPolicy::new(mdp.clone()))
             })
         }
@@ -333,6 +358,7 @@ fn grid_rows<W, M>(
     despot: bool,
     cfg: DespotConfig,
     pomcp: PomcpConfig,
+    rollout: &str,
 ) -> cardespot::Result<Evaluation<()>>
 where
     W: Pomdp,
@@ -348,6 +374,6 @@ where
             )
         })
     } else {
-        run(pool, world, model, eval, label, || Pomcp::new(pomcp))
+        pomcp_run(pool, world, model, eval, label, pomcp, rollout)
     }
 }
