@@ -19,6 +19,7 @@ fn opts(seed: u64) -> ImportanceOptions {
         particles: PARTICLES,
         seed,
         record: Record::Nothing,
+        ..ImportanceOptions::default()
     }
 }
 

@@ -77,6 +77,18 @@ pub enum Error {
         /// The distribution's name.
         dist: &'static str,
     },
+    /// A given (observed, conditioned or replayed) value has a log-density of +∞ or NaN.
+    #[error(
+        "the value given at site `{site}` lies where its {dist} density is unbounded or \
+         undefined, so it cannot weigh an execution: move the value off the support's boundary, \
+         or use parameters whose density is finite there (concentrations ≥ 1)"
+    )]
+    UnboundedDensity {
+        /// The site.
+        site: String,
+        /// The distribution's name.
+        dist: &'static str,
+    },
     /// The same address was visited twice in one execution.
     #[error(
         "site `{site}` was visited twice in one execution; give sites in loops an index, e.g. \
@@ -85,6 +97,20 @@ pub enum Error {
     DuplicateAddress {
         /// The address.
         site: String,
+    },
+    /// A site was visited with an index component outside `0..=u32::MAX`.
+    #[error(
+        "site `{site}` was given the index {value} (component {position}); site indices must \
+         lie in 0..=4294967295, since a negative or larger index would alias another address: \
+         check the index expression"
+    )]
+    InvalidIndex {
+        /// The site.
+        site: &'static str,
+        /// Which component (0 for the first).
+        position: usize,
+        /// The value given.
+        value: String,
     },
     /// An address string could not be parsed.
     #[error("cannot parse address `{text}`: {reason}")]
@@ -102,6 +128,30 @@ pub enum Error {
     TooManyExecutions {
         /// The limit that was hit.
         limit: usize,
+    },
+    /// One execution of a model visited more sites than allowed.
+    #[error(
+        "one execution of the model visited more than {limit} sites: a loop of sites that never \
+         ends? If the model really is that large, raise the query's max_sites"
+    )]
+    TooManySites {
+        /// The limit that was hit.
+        limit: usize,
+    },
+    /// A query or search would need more memory than its limit allows.
+    #[error(
+        "{what} would need about {bytes:.3e} bytes, above its memory limit of {limit} bytes; \
+         {hint}"
+    )]
+    MemoryLimit {
+        /// What needed the memory.
+        what: &'static str,
+        /// The estimate.
+        bytes: f64,
+        /// The limit.
+        limit: usize,
+        /// How to get within it.
+        hint: &'static str,
     },
     /// A query was given an argument it cannot use (zero particles, a missing site, …).
     #[error("invalid query: {0}")]

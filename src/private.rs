@@ -73,28 +73,51 @@ fn no_value(addr: &Addr) -> Error {
     ))
 }
 
-/// Converts an index expression to a component of a site index.
+/// Converts an index expression to a component of a site index, without loss: the range
+/// check happens in [`index`], which names the site.
 pub trait IndexComponent {
-    /// The component.
-    fn component(self) -> u32;
+    /// The component, widened to `i128` (every supported integer type fits).
+    fn component(self) -> i128;
 }
 
 macro_rules! index_component {
     ($($t:ty),*) => {$(
         impl IndexComponent for $t {
             #[inline(always)]
-            fn component(self) -> u32 {
-                self as u32
+            fn component(self) -> i128 {
+                // Lossless: every listed type is at most 64 bits wide.
+                self as i128
             }
         }
     )*};
 }
-index_component!(usize, u32, u64, i32, i64, u16, u8);
+index_component!(usize, isize, u64, i64, u32, i32, u16, i16, u8, i8);
 
-/// Builds a site index.
+/// Builds the index of a visit of `site`.
+///
+/// # Errors
+/// [`Error::InvalidIndex`] when a component lies outside `0..=u32::MAX`: a negative or huge
+/// index would otherwise alias another address (`x[-1]` and `x[4294967295]`).
 #[inline(always)]
-pub fn index(ix: &[u32]) -> Index {
-    Index::new(ix)
+pub fn index(site: &'static SiteInfo, components: &[i128]) -> Result<Index> {
+    let mut ix = [0u32; 3];
+    for (position, (&c, slot)) in components.iter().zip(ix.iter_mut()).enumerate() {
+        *slot = match u32::try_from(c) {
+            Ok(v) => v,
+            Err(_) => return Err(bad_index(site, position, c)),
+        };
+    }
+    Ok(Index::new(&ix[..components.len().min(3)]))
+}
+
+#[cold]
+#[inline(never)]
+fn bad_index(site: &'static SiteInfo, position: usize, value: i128) -> Error {
+    Error::InvalidIndex {
+        site: site.name,
+        position,
+        value: value.to_string(),
+    }
 }
 
 /// Parses an address written in `values!`.

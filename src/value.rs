@@ -28,8 +28,8 @@ pub enum Value {
         /// The type.
         ty: &'static FiniteType,
     },
-    /// An integer (`usize`, `i64`, …).
-    Int(i64),
+    /// An integer (`usize`, `i64`, …), wide enough for every `usize` and `i64` value.
+    Int(i128),
     /// A real number.
     Real(f64),
     /// A boolean.
@@ -174,11 +174,12 @@ pub trait Category: SiteValue + Copy + PartialEq {
 impl SiteValue for usize {
     const TYPE_NAME: &'static str = "usize";
     fn to_value(&self) -> Value {
-        Value::Int(*self as i64)
+        // Lossless: usize is at most 64 bits wide.
+        Value::Int(*self as i128)
     }
     fn from_value(value: &Value) -> Option<Self> {
         match value {
-            Value::Int(i) if *i >= 0 => Some(*i as usize),
+            Value::Int(i) => usize::try_from(*i).ok(),
             _ => None,
         }
     }
@@ -197,11 +198,11 @@ impl Category for usize {
 impl SiteValue for i64 {
     const TYPE_NAME: &'static str = "i64";
     fn to_value(&self) -> Value {
-        Value::Int(*self)
+        Value::Int(i128::from(*self))
     }
     fn from_value(value: &Value) -> Option<Self> {
         match value {
-            Value::Int(i) => Some(*i),
+            Value::Int(i) => i64::try_from(*i).ok(),
             _ => None,
         }
     }
@@ -307,6 +308,6 @@ impl IntoValue for Value {
 
 impl IntoValue for i32 {
     fn into_value(self) -> Value {
-        Value::Int(self as i64)
+        Value::Int(i128::from(self))
     }
 }

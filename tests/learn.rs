@@ -500,7 +500,7 @@ fn more_bad_learning_input() {
         "{e}"
     );
     // Groups whose counts are all zero are no data.
-    let empty = cardespot::learn::Grouped::from_counts(vec![(Assignment::new(), 0)]);
+    let empty = cardespot::learn::Grouped::from_counts(vec![(Assignment::new(), 0)]).unwrap();
     let e = fit_map(
         &normal_model::<Var>(),
         &empty,

@@ -218,6 +218,7 @@ fn main() -> Result<()> {
             particles: args.particles,
             seed: args.seed,
             record: Record::Only(vec!["delta".into()]),
+            ..ImportanceOptions::default()
         };
         let t0 = Instant::now();
         let step = grid_step(&world, s);

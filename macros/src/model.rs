@@ -243,7 +243,7 @@ impl Rewriter {
             let comps = index_exprs.iter().map(|e| {
                 quote_spanned!(e.span()=> ::cardespot::__private::IndexComponent::component(#e))
             });
-            quote!(::cardespot::__private::index(&[#(#comps),*]))
+            quote!(::cardespot::__private::index(&#sites[#i], &[#(#comps),*])?)
         };
         let dist = &args.dist;
         let tokens = if let Some(value) = &args.value {

@@ -290,6 +290,7 @@ impl<P: Tabular> Builder<'_, P> {
                     particles,
                     seed,
                     record: Record::Nothing,
+                    ..ImportanceOptions::default()
                 },
             )
             .map(|q| {
@@ -380,6 +381,7 @@ impl<P: Tabular> Builder<'_, P> {
                         particles,
                         seed,
                         record: Record::Only(vec![site.to_string()]),
+                        ..ImportanceOptions::default()
                     },
                 )?;
                 (0..n_actions)

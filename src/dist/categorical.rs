@@ -207,7 +207,16 @@ impl<T: Category, R: Real> Categorical<T, R> {
     /// As for [`Categorical::new`].
     pub fn with_probs(probs: &[R]) -> Result<Self> {
         check_probs::<T>(probs.iter().map(|p| p.to_f64()), probs.len())?;
-        Ok(Self::from_checked(SmallVec::from_slice(probs)))
+        let mut probs = SmallVec::from_slice(probs);
+        // Within the tolerance but visibly off 1 (more than rounding): renormalise, so that
+        // the probabilities the distribution reports, scores and samples by sum to 1.
+        let sum = probs.iter().fold(R::zero(), |acc, &p| acc + p);
+        if (sum.to_f64() - 1.0).abs() > 1e-12 {
+            for p in &mut probs {
+                *p = *p / sum;
+            }
+        }
+        Ok(Self::from_checked(probs))
     }
 
     /// Wraps probabilities already known to be valid.

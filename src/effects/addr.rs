@@ -295,6 +295,48 @@ impl fmt::Debug for Addr {
     }
 }
 
+/// Finds a repeated address among the visits of one run: a linear scan while the run is short,
+/// a hash set once it is long, so that a run of n sites costs O(n) checks, not O(n²).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RepeatCheck {
+    seen: ahash::AHashSet<(&'static str, Index)>,
+}
+
+impl RepeatCheck {
+    /// Below this many earlier visits a scan is cheaper than hashing.
+    const LINEAR: usize = 32;
+
+    /// Forgets the previous run.
+    #[inline]
+    pub(crate) fn clear(&mut self) {
+        if !self.seen.is_empty() {
+            self.seen.clear();
+        }
+    }
+
+    /// Whether `addr` repeats one of `earlier`, this run's visits before it (read through
+    /// `addr_of`); remembers `addr` once the run is long. Every visit of the run that could
+    /// repeat must pass through here, in order.
+    #[inline]
+    pub(crate) fn repeats<T>(
+        &mut self,
+        earlier: &[T],
+        addr_of: impl Fn(&T) -> Addr,
+        addr: &Addr,
+    ) -> bool {
+        if earlier.len() < Self::LINEAR {
+            return earlier.iter().any(|e| addr_of(e) == *addr);
+        }
+        if self.seen.is_empty() {
+            for e in earlier {
+                let a = addr_of(e);
+                self.seen.insert((a.site.name, a.index));
+            }
+        }
+        !self.seen.insert((addr.site.name, addr.index))
+    }
+}
+
 /// An address written by a user: `"a"`, `"x[3]"`, `"x[1,2]"` (or `"x[1][2]"`).
 #[derive(Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct AddrKey {

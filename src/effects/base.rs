@@ -26,6 +26,20 @@ pub struct Sampler<G, R: Real = f64> {
     pub joint: bool,
     /// The evidence site that ruled the last execution out, if any.
     pub zero_site: Option<&'static SiteInfo>,
+    /// The most sites one execution may visit ([`DEFAULT_MAX_SITES`] unless set): past it the
+    /// execution stops with [`Error::TooManySites`] rather than running on.
+    pub max_sites: usize,
+    sites: usize,
+}
+
+/// The most sites one execution of a model may visit unless a query says otherwise (10⁶):
+/// a guard against a loop of sites that never ends.
+pub const DEFAULT_MAX_SITES: usize = 1_000_000;
+
+#[cold]
+#[inline(never)]
+fn too_many_sites(limit: usize) -> Error {
+    Error::TooManySites { limit }
 }
 
 impl<G: rand::Rng, R: Real> Sampler<G, R> {
@@ -37,6 +51,8 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
             log_joint: R::zero(),
             joint,
             zero_site: None,
+            max_sites: DEFAULT_MAX_SITES,
+            sites: 0,
         }
     }
 
@@ -46,12 +62,17 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
         self.log_likelihood = R::zero();
         self.log_joint = R::zero();
         self.zero_site = None;
+        self.sites = 0;
     }
 }
 
 impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
+        self.sites += 1;
+        if self.sites > self.max_sites {
+            return Err(too_many_sites(self.max_sites));
+        }
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());
@@ -93,18 +114,35 @@ fn score_given<D: Distribution<R>, R: Real>(
     msg: &mut Msg<'_, D, R>,
     zero_site: &mut Option<&'static SiteInfo>,
 ) -> Result<R> {
-    let lp = match &msg.value {
-        Some(v) => msg.dist.log_prob(v) * msg.scale,
+    let raw = match &msg.value {
+        Some(v) => msg.dist.log_prob(v),
         None => R::zero(),
     };
-    msg.log_prob = lp;
-    if lp.to_f64() == f64::NEG_INFINITY {
+    let raw_f = raw.to_f64();
+    if raw_f == f64::NEG_INFINITY {
+        msg.log_prob = raw;
         if msg.observed {
             *zero_site = Some(msg.addr.site);
         }
         return Err(Error::Pruned);
     }
+    if !raw_f.is_finite() {
+        // +∞ (a density unbounded at the value: Beta or Dirichlet with a concentration
+        // below 1 on the boundary) or NaN: no weight can be formed from it.
+        return Err(unbounded_density(msg));
+    }
+    let lp = raw * msg.scale;
+    msg.log_prob = lp;
     Ok(lp)
+}
+
+#[cold]
+#[inline(never)]
+fn unbounded_density<D: Distribution<R>, R: Real>(msg: &Msg<'_, D, R>) -> Error {
+    Error::UnboundedDensity {
+        site: msg.addr.to_string(),
+        dist: msg.dist.name(),
+    }
 }
 
 /// Enumerates the choice tree: each execution follows one path of support indices, and
@@ -114,12 +152,15 @@ fn score_given<D: Distribution<R>, R: Real>(
 /// points of probability zero, and evidence of probability zero, end the execution with
 /// [`Error::Pruned`].
 pub struct Enumerator<R: Real = f64> {
-    path: SmallVec<[(u32, u32); 24]>,
+    path: SmallVec<[(usize, usize); 24]>,
     depth: usize,
     /// Σ scaled log-prob of every non-intervened site on this path.
     pub log_joint: R,
     /// The evidence site that ruled the last path out, if any.
     pub zero_site: Option<&'static SiteInfo>,
+    /// The most sites one execution may visit (as [`Sampler::max_sites`]).
+    pub max_sites: usize,
+    sites: usize,
 }
 
 impl<R: Real> Default for Enumerator<R> {
@@ -136,6 +177,8 @@ impl<R: Real> Enumerator<R> {
             depth: 0,
             log_joint: R::zero(),
             zero_site: None,
+            max_sites: DEFAULT_MAX_SITES,
+            sites: 0,
         }
     }
 
@@ -145,6 +188,7 @@ impl<R: Real> Enumerator<R> {
         self.depth = 0;
         self.log_joint = R::zero();
         self.zero_site = None;
+        self.sites = 0;
     }
 
     /// Moves to the next path; `false` when every path has been visited.
@@ -164,6 +208,10 @@ impl<R: Real> Enumerator<R> {
 impl<R: Real> Handler<R> for Enumerator<R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
+        self.sites += 1;
+        if self.sites > self.max_sites {
+            return Err(too_many_sites(self.max_sites));
+        }
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());
@@ -178,9 +226,9 @@ impl<R: Real> Handler<R> for Enumerator<R> {
                         dist: msg.dist.name(),
                     })?;
                 if self.depth == self.path.len() {
-                    self.path.push((0, n as u32));
+                    self.path.push((0, n));
                 }
-                let choice = self.path[self.depth].0 as usize;
+                let choice = self.path[self.depth].0;
                 self.depth += 1;
                 let v = msg
                     .dist

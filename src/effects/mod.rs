@@ -46,7 +46,7 @@
 //! # Ok::<(), cardespot::Error>(())
 //! ```
 
-mod addr;
+pub(crate) mod addr;
 mod assignment;
 mod base;
 mod block;
@@ -63,7 +63,7 @@ pub(crate) mod usage;
 
 pub use addr::{Addr, AddrKey, Graph, Index, SiteInfo, SiteKind};
 pub use assignment::Assignment;
-pub use base::{Enumerator, Sampler};
+pub use base::{DEFAULT_MAX_SITES, Enumerator, Sampler};
 pub use block::{BlockHandler, Blocked, Hide};
 pub use condition::{ConditionHandler, Conditioned};
 pub use handler::Handler;

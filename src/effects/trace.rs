@@ -36,6 +36,7 @@ pub struct TraceEntry {
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     entries: Vec<TraceEntry>,
+    repeats: crate::effects::addr::RepeatCheck,
 }
 
 impl Trace {
@@ -48,12 +49,14 @@ impl Trace {
     pub fn with_capacity(n: usize) -> Self {
         Trace {
             entries: Vec::with_capacity(n),
+            repeats: Default::default(),
         }
     }
 
     /// Forgets the entries, keeping the memory.
     pub fn clear(&mut self) {
         self.entries.clear();
+        self.repeats.clear();
     }
 
     /// The entries in visit order.
@@ -119,7 +122,7 @@ impl Trace {
 
     pub(crate) fn push(&mut self, entry: TraceEntry) -> Result<()> {
         // Only an indexed site, or one in a branch reached twice, can repeat an address.
-        let dup = self.entries.iter().rev().any(|e| e.addr == entry.addr);
+        let dup = self.repeats.repeats(&self.entries, |e| e.addr, &entry.addr);
         if dup {
             return Err(Error::DuplicateAddress {
                 site: entry.addr.to_string(),

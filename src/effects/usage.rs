@@ -1,6 +1,17 @@
 //! Bookkeeping for strict handlers: which of their entries a query visited.
+//!
+//! The flags live in `Cell`s, so a handler value holding them is `Send` but not `Sync`: two
+//! threads cannot run queries through one shared handler value (whose flags one query's start
+//! would reset under the other's feet); each thread clones its own.
+//!
+//! ```compile_fail
+//! // A shared `Conditioned` cannot cross threads by reference.
+//! fn needs_sync<T: Sync>(_: &T) {}
+//! let m = cardespot::effects::Conditioned::new((), cardespot::effects::Assignment::new());
+//! needs_sync(&m);
+//! ```
 
-use std::sync::atomic::{AtomicBool, AtomicPtr, Ordering};
+use std::cell::Cell;
 
 use crate::effects::{Addr, Assignment, Graph, SiteInfo};
 use crate::error::{Error, Result};
@@ -8,42 +19,34 @@ use crate::error::{Error, Result};
 /// One flag per entry of an [`Assignment`]: set when a site visit used it.
 #[derive(Debug)]
 pub(crate) struct Usage {
-    flags: Box<[AtomicBool]>,
+    flags: Box<[Cell<bool>]>,
     /// Each entry's static site, resolved by name when a query starts, so that matching a site
     /// visit is a pointer comparison.
-    sites: Box<[AtomicPtr<SiteInfo>]>,
+    sites: Box<[Cell<Option<&'static SiteInfo>>]>,
 }
 
 impl Usage {
     pub(crate) fn new(n: usize) -> Self {
         Usage {
-            flags: (0..n).map(|_| AtomicBool::new(false)).collect(),
-            sites: (0..n)
-                .map(|_| AtomicPtr::new(std::ptr::null_mut()))
-                .collect(),
+            flags: (0..n).map(|_| Cell::new(false)).collect(),
+            sites: (0..n).map(|_| Cell::new(None)).collect(),
         }
     }
 
     /// Resolves every entry's name against the graph.
     pub(crate) fn resolve(&self, data: &Assignment, graph: &'static Graph) {
         for (slot, (k, _)) in self.sites.iter().zip(data.iter()) {
-            let p = graph.site(&k.name).map_or(std::ptr::null_mut(), |s| {
-                s as *const SiteInfo as *mut SiteInfo
-            });
-            slot.store(p, Ordering::Relaxed);
+            slot.set(graph.site(&k.name));
         }
     }
 
     /// The entry of `data` naming the visit `addr`.
     #[inline]
     pub(crate) fn find(&self, data: &Assignment, addr: &Addr) -> Option<usize> {
-        let target = addr.site as *const SiteInfo as *mut SiteInfo;
         for (i, ((k, _), slot)) in data.iter().zip(self.sites.iter()).enumerate() {
-            let p = slot.load(Ordering::Relaxed);
-            let hit = if p.is_null() {
-                k.matches(addr)
-            } else {
-                p == target && k.index == addr.index
+            let hit = match slot.get() {
+                None => k.matches(addr),
+                Some(site) => std::ptr::eq(site, addr.site) && k.index == addr.index,
             };
             if hit {
                 return Some(i);
@@ -54,15 +57,12 @@ impl Usage {
 
     #[inline]
     pub(crate) fn mark(&self, i: usize) {
-        let f = &self.flags[i];
-        if !f.load(Ordering::Relaxed) {
-            f.store(true, Ordering::Relaxed);
-        }
+        self.flags[i].set(true);
     }
 
     pub(crate) fn reset(&self) {
         for f in self.flags.iter() {
-            f.store(false, Ordering::Relaxed);
+            f.set(false);
         }
     }
 
@@ -74,7 +74,7 @@ impl Usage {
         handler: &'static str,
     ) -> Result<()> {
         for (f, (k, _)) in self.flags.iter().zip(data.iter()) {
-            if !f.load(Ordering::Relaxed) {
+            if !f.get() {
                 return Err(Error::SiteNotVisited {
                     handler,
                     site: k.to_string(),

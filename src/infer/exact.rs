@@ -3,8 +3,11 @@
 use std::collections::HashMap;
 use std::fmt::Debug;
 
+use crate::effects::DEFAULT_MAX_SITES;
+use crate::effects::addr::RepeatCheck;
 use crate::effects::{Enumerator, Model, SiteInfo};
 use crate::error::{Error, Result};
+use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory};
 use crate::infer::weighted::{Record, Recorder, Weighted};
 use crate::infer::{Row, Table};
 use crate::real::log_sum_exp;
@@ -17,6 +20,11 @@ pub struct EnumerateOptions {
     pub record: Record,
     /// Stop with [`Error::TooManyExecutions`] past this many executions.
     pub max_executions: usize,
+    /// The most sites one execution may visit (default [`DEFAULT_MAX_SITES`]).
+    pub max_sites: usize,
+    /// The most memory, in bytes, the kept executions and their records may take (default
+    /// [`DEFAULT_QUERY_MEMORY`], 2 GiB), checked as they accumulate.
+    pub memory_limit: usize,
 }
 
 impl Default for EnumerateOptions {
@@ -24,6 +32,8 @@ impl Default for EnumerateOptions {
         EnumerateOptions {
             record: Record::All,
             max_executions: 10_000_000,
+            max_sites: DEFAULT_MAX_SITES,
+            memory_limit: DEFAULT_QUERY_MEMORY,
         }
     }
 }
@@ -56,11 +66,16 @@ pub fn enumerate_with<M: Model<f64>>(
     model.check_names()?;
     model.begin_query();
     let mut e = Enumerator::<f64>::new();
+    e.max_sites = opts.max_sites;
+    let per_execution = std::mem::size_of::<M::Output>()
+        + std::mem::size_of::<f64>()
+        + std::mem::size_of::<(u32, u32)>();
     let mut outputs = Vec::new();
     let mut log_w = Vec::new();
     let mut records = Vec::new();
     let mut ranges = Vec::new();
     let recording = opts.record != Record::Nothing;
+    let mut repeats = RepeatCheck::default();
     let only = opts.record.resolve(model.graph())?;
     let mut zero_sites: HashMap<*const SiteInfo, (usize, &'static SiteInfo)> = HashMap::new();
     let mut executions = 0usize;
@@ -73,11 +88,13 @@ pub fn enumerate_with<M: Model<f64>>(
         }
         e.reset();
         let start = records.len();
+        repeats.clear();
         let result = if recording {
             let mut rec = Recorder {
                 buf: &mut records,
                 start,
                 only: only.as_deref(),
+                repeats: &mut repeats,
                 next: &mut e,
             };
             model.run(&mut rec)
@@ -87,6 +104,13 @@ pub fn enumerate_with<M: Model<f64>>(
         match result {
             Ok(out) => {
                 if e.log_joint > f64::NEG_INFINITY {
+                    check_memory(
+                        "exact enumeration",
+                        ((outputs.len() + 1) * per_execution + records.len() * RECORD_BYTES) as f64,
+                        opts.memory_limit,
+                        "record fewer sites (Record::Only or Record::Nothing), condition or \
+                         intervene on some, use importance sampling, or raise memory_limit",
+                    )?;
                     outputs.push(out);
                     log_w.push(e.log_joint);
                     if recording {
@@ -212,7 +236,7 @@ impl<O: Ord + Clone + Debug> Exact<O> {
             .into_iter()
             .enumerate()
             .map(|(i, (o, p, _))| Row {
-                value: Value::Int(i as i64),
+                value: Value::Int(i as i128),
                 label: format!("{o:?}"),
                 prob: p,
                 std_error: None,

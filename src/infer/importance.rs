@@ -5,8 +5,11 @@ use std::fmt::Debug;
 
 use rand::SeedableRng;
 
+use crate::effects::DEFAULT_MAX_SITES;
+use crate::effects::addr::RepeatCheck;
 use crate::effects::{Model, Sampler, SiteInfo};
 use crate::error::{Error, Result};
+use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory};
 use crate::infer::weighted::{Record, Recorder, Weighted};
 use crate::infer::{Row, Table};
 use crate::real::log_sum_exp;
@@ -38,6 +41,25 @@ pub struct ImportanceOptions {
     pub seed: u64,
     /// Which sites to record on every particle (site marginals need them).
     pub record: Record,
+    /// The most sites one particle's run may visit (default [`DEFAULT_MAX_SITES`]).
+    pub max_sites: usize,
+    /// The most memory, in bytes, the particles and their records may take (default
+    /// [`DEFAULT_QUERY_MEMORY`], 2 GiB): checked before anything is allocated, and as records
+    /// accumulate.
+    pub memory_limit: usize,
+}
+
+impl Default for ImportanceOptions {
+    /// 1,000 particles, seed 0, every site recorded, the default limits.
+    fn default() -> Self {
+        ImportanceOptions {
+            particles: 1000,
+            seed: 0,
+            record: Record::All,
+            max_sites: DEFAULT_MAX_SITES,
+            memory_limit: DEFAULT_QUERY_MEMORY,
+        }
+    }
 }
 
 /// Weighted particles from likelihood weighting.
@@ -64,7 +86,7 @@ pub fn importance<M: Model<f64>>(
         ImportanceOptions {
             particles,
             seed,
-            record: Record::All,
+            ..ImportanceOptions::default()
         },
     )
 }
@@ -83,25 +105,43 @@ pub fn importance_with<M: Model<f64>>(
         ));
     }
     model.check_names()?;
-    model.begin_query();
     let n = opts.particles;
+    let recording = opts.record != Record::Nothing;
+    let only = opts.record.resolve(model.graph())?;
+    let sites_per_run = only
+        .as_ref()
+        .map_or(model.graph().sites.len(), Vec::len)
+        .max(1);
+    // What the particles take at least: output, weight, index and record range each, and
+    // one record per recorded site.
+    let per_particle = std::mem::size_of::<M::Output>()
+        + 2 * std::mem::size_of::<f64>()
+        + std::mem::size_of::<usize>()
+        + if recording {
+            std::mem::size_of::<(u32, u32)>() + sites_per_run * RECORD_BYTES
+        } else {
+            0
+        };
+    check_memory(
+        "importance sampling",
+        n as f64 * per_particle as f64,
+        opts.memory_limit,
+        "use fewer particles, record fewer sites (Record::Only or Record::Nothing), or raise \
+         memory_limit",
+    )?;
+    model.begin_query();
     let mut sampler = Sampler::<SiteRng, f64>::new(
         SiteRng::seed_from_u64(derive_seed(opts.seed, 0x15, 0)),
         false,
     );
+    sampler.max_sites = opts.max_sites;
     let mut outputs = Vec::with_capacity(n);
     let mut log_w = Vec::with_capacity(n);
     let mut records = Vec::new();
     let mut ranges = Vec::new();
-    let recording = opts.record != Record::Nothing;
-    let only = opts.record.resolve(model.graph())?;
+    let mut repeats = RepeatCheck::default();
     if recording {
-        records.reserve(
-            n * only
-                .as_ref()
-                .map_or(model.graph().sites.len(), Vec::len)
-                .max(1),
-        );
+        records.reserve(n * sites_per_run);
         ranges.reserve(n);
     }
     let mut zero_sites: HashMap<*const SiteInfo, (usize, &'static SiteInfo)> = HashMap::new();
@@ -109,11 +149,13 @@ pub fn importance_with<M: Model<f64>>(
     for i in 0..n {
         sampler.reset();
         let start = records.len();
+        repeats.clear();
         let result = if recording {
             let mut rec = Recorder {
                 buf: &mut records,
                 start,
                 only: only.as_deref(),
+                repeats: &mut repeats,
                 next: &mut sampler,
             };
             model.run(&mut rec)
@@ -126,6 +168,13 @@ pub fn importance_with<M: Model<f64>>(
                 log_w.push(sampler.log_likelihood);
                 kept.push(i);
                 if recording {
+                    check_memory(
+                        "importance sampling",
+                        (outputs.len() * per_particle + records.len() * RECORD_BYTES) as f64,
+                        opts.memory_limit,
+                        "record fewer sites (Record::Only or Record::Nothing), use fewer \
+                         particles, or raise memory_limit",
+                    )?;
                     ranges.push((start as u32, records.len() as u32));
                 }
             }
@@ -274,7 +323,7 @@ impl<O: Ord + Clone + Debug> Particles<O> {
             .into_iter()
             .enumerate()
             .map(|(i, (o, p, se))| Row {
-                value: Value::Int(i as i64),
+                value: Value::Int(i as i128),
                 label: format!("{o:?}"),
                 prob: p,
                 std_error: Some(se),

@@ -7,12 +7,14 @@
 pub mod counterfactual;
 mod exact;
 mod importance;
+mod limits;
 mod table;
 mod weighted;
 
 pub use counterfactual::{Counterfactual, CounterfactualExt};
 pub use exact::{EnumerateOptions, Exact, enumerate, enumerate_with};
 pub use importance::{Estimate, ImportanceOptions, Particles, importance, importance_with};
+pub use limits::DEFAULT_QUERY_MEMORY;
 pub use table::{Row, Table};
 pub use weighted::Record;
 

@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 
 use crate::dist::Distribution;
+use crate::effects::addr::RepeatCheck;
 use crate::effects::{Addr, AddrKey, Graph, Handler, Msg, SiteInfo};
 use crate::error::{Error, Result};
 use crate::infer::{Row, Table};
@@ -41,6 +42,8 @@ pub(crate) struct Recorder<'b, H> {
     pub buf: &'b mut Vec<(Addr, Value)>,
     pub start: usize,
     pub only: Option<&'b [&'static SiteInfo]>,
+    /// Cleared by the query before each run.
+    pub repeats: &'b mut RepeatCheck,
     pub next: H,
 }
 
@@ -61,7 +64,11 @@ impl<R: Real, H: Handler<R>> Handler<R> for Recorder<'_, H> {
             (Some(v), _) | (None, Some(v)) => v.to_value(),
             _ => return Ok(()),
         };
-        if msg.addr.site.indexed && self.buf[self.start..].iter().any(|(a, _)| *a == msg.addr) {
+        if msg.addr.site.indexed
+            && self
+                .repeats
+                .repeats(&self.buf[self.start..], |(a, _)| *a, &msg.addr)
+        {
             return Err(Error::DuplicateAddress {
                 site: msg.addr.to_string(),
             });

@@ -1,5 +1,7 @@
 //! The Adam optimiser (Kingma & Ba 2015).
 
+use crate::error::{Error, Result};
+
 /// Adam's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdamConfig {
@@ -11,6 +13,51 @@ pub struct AdamConfig {
     pub beta2: f64,
     /// Added to the root of the second moment.
     pub eps: f64,
+}
+
+impl AdamConfig {
+    /// Checks every setting.
+    ///
+    /// ```
+    /// use cardespot::learn::AdamConfig;
+    /// assert!(AdamConfig::default().validate().is_ok());
+    /// let err = AdamConfig { beta1: 2.0, ..AdamConfig::default() }.validate().unwrap_err();
+    /// assert!(err.to_string().contains("beta1"));
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] naming the first setting out of its domain: the learning
+    /// rate must be positive and finite, β₁ and β₂ in [0, 1), ε positive and finite.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |param: &'static str, reason: String| Err(Error::InvalidConfig { param, reason });
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad(
+                "adam.lr",
+                format!(
+                    "the learning rate must be positive and finite, got {}",
+                    self.lr
+                ),
+            );
+        }
+        for (param, b) in [("adam.beta1", self.beta1), ("adam.beta2", self.beta2)] {
+            if !(0.0..1.0).contains(&b) {
+                return bad(
+                    param,
+                    format!("a moment decay must lie in [0, 1) (default 0.9 / 0.999), got {b}"),
+                );
+            }
+        }
+        if !(self.eps.is_finite() && self.eps > 0.0) {
+            return bad(
+                "adam.eps",
+                format!(
+                    "ε must be positive and finite (default 1e-8), got {}",
+                    self.eps
+                ),
+            );
+        }
+        Ok(())
+    }
 }
 
 impl Default for AdamConfig {

@@ -34,8 +34,16 @@ impl Dataset {
     /// An empty data set with these columns (site addresses).
     ///
     /// # Errors
-    /// [`Error::BadAddress`] for a malformed address, [`Error::InvalidQuery`] for a duplicate.
+    /// [`Error::BadAddress`] for a malformed address, [`Error::InvalidQuery`] for a duplicate
+    /// or for no columns at all (records without values carry no evidence to learn from).
     pub fn new(columns: &[&str]) -> Result<Dataset> {
+        if columns.is_empty() {
+            return Err(Error::InvalidQuery(
+                "a data set needs at least one column (a site address): records without \
+                 values carry no evidence"
+                    .into(),
+            ));
+        }
         let mut keys = Vec::with_capacity(columns.len());
         for c in columns {
             let k = AddrKey::parse(c)?;
@@ -144,8 +152,20 @@ pub struct Grouped {
 
 impl Grouped {
     /// Groups from explicit (record, count) pairs.
-    pub fn from_counts(groups: Vec<(Assignment, u64)>) -> Self {
-        Grouped { groups }
+    ///
+    /// # Errors
+    /// [`Error::InvalidQuery`](crate::Error::InvalidQuery) when the counts sum past
+    /// `u64::MAX` records.
+    pub fn from_counts(groups: Vec<(Assignment, u64)>) -> crate::Result<Self> {
+        let mut total = 0u64;
+        for (_, n) in &groups {
+            total = total.checked_add(*n).ok_or_else(|| {
+                crate::Error::InvalidQuery(
+                    "the record counts sum past 2^64 − 1 records; scale the counts down".into(),
+                )
+            })?;
+        }
+        Ok(Grouped { groups })
     }
 
     /// The distinct records and their counts.

@@ -27,6 +27,9 @@ use crate::learn::transform::{constrain, unconstrain, unconstrained_dim};
 use crate::real::Real;
 use crate::rng::stream;
 
+/// The most steps one fit accepts (10⁸).
+pub const MAX_STEPS: usize = 100_000_000;
+
 /// The learner's settings.
 #[derive(Clone, Debug)]
 pub struct MapConfig {
@@ -260,14 +263,39 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
     if cfg.steps == 0 {
         return bad("the learner needs at least one step".into());
     }
-    if !(cfg.adam.lr.is_finite() && cfg.adam.lr > 0.0) {
-        return bad(format!(
-            "the learning rate must be positive and finite, got {}",
-            cfg.adam.lr
-        ));
+    if cfg.steps > MAX_STEPS {
+        return Err(Error::InvalidConfig {
+            param: "steps",
+            reason: format!(
+                "{} steps exceed the limit of {MAX_STEPS} (learn::MAX_STEPS); use rel_tol to \
+                 stop a long fit once it has converged",
+                cfg.steps
+            ),
+        });
     }
+    cfg.adam.validate()?;
     if cfg.batch == Some(0) {
         return bad("a mini-batch needs at least one record".into());
+    }
+    if let Some(b) = cfg.batch
+        && b as u64 > data.total()
+    {
+        return Err(Error::InvalidConfig {
+            param: "batch",
+            reason: format!(
+                "a mini-batch of {b} records is larger than the data set ({} records): use \
+                 batch: None for full-batch steps",
+                data.total()
+            ),
+        });
+    }
+    if let Some(tol) = cfg.rel_tol
+        && !(tol.is_finite() && tol >= 0.0)
+    {
+        return Err(Error::InvalidConfig {
+            param: "rel_tol",
+            reason: format!("the relative tolerance must be finite and ≥ 0, got {tol}"),
+        });
     }
     let graph = model.graph();
     let usages: Vec<Usage> = data
@@ -304,7 +332,7 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
             .collect(),
     };
     let mut adam = Adam::new();
-    let mut losses = Vec::with_capacity(cfg.steps);
+    let mut losses = Vec::with_capacity(cfg.steps.min(1 << 16));
     let mut adjoint = Vec::new();
     let mut theta: Vec<f64> = Vec::new();
     let mut grad: Vec<f64> = Vec::new();

@@ -9,9 +9,63 @@ use crate::error::{Error, Result};
 pub enum Budget {
     /// A fixed number of trials: deterministic, for tests and benchmarks.
     Trials(u64),
-    /// Wall time per search, measured from the start of the call.
+    /// Wall time per search, measured from the start of the call: positive and at most
+    /// [`Budget::MAX_TIME`].
     Time(Duration),
 }
+
+impl Budget {
+    /// The longest time budget a search accepts (one day): anything longer is a unit mistake
+    /// rather than a plan, and a deadline past it could overflow the clock.
+    pub const MAX_TIME: Duration = Duration::from_secs(24 * 60 * 60);
+
+    /// Checks the budget; `what` names one search iteration ("trial", "simulation").
+    pub(crate) fn validate(&self, what: &str) -> Result<()> {
+        match *self {
+            Budget::Trials(0) => Err(bad(
+                "budget",
+                format!("a {what} budget must be at least 1 {what}"),
+            )),
+            Budget::Time(t) if t.is_zero() => {
+                Err(bad("budget", "a time budget must be positive".into()))
+            }
+            Budget::Time(t) if t > Budget::MAX_TIME => Err(bad(
+                "budget",
+                format!(
+                    "a time budget of {t:?} exceeds one day (Budget::MAX_TIME); give the time \
+                     per search, or use Budget::Trials"
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The deepest search either planner accepts (10⁷ steps; γ^D is below e⁻¹⁰⁰ there for any
+/// γ ≤ 1 − 10⁻⁵).
+pub const MAX_DEPTH: usize = 10_000_000;
+
+/// A planner's depth must lie in 1..=[`MAX_DEPTH`]; `what` names it ("search", "simulation").
+pub(crate) fn check_depth(depth: usize, what: &str) -> Result<()> {
+    if depth == 0 {
+        return Err(bad(
+            "depth",
+            format!("the {what} depth must be at least 1 (typically 90)"),
+        ));
+    }
+    if depth > MAX_DEPTH {
+        return Err(bad(
+            "depth",
+            format!(
+                "a depth of {depth} exceeds the limit of {MAX_DEPTH} steps (planner::MAX_DEPTH)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The default cap on the memory a search's scenario-stream table may take (1 GiB).
+pub const DEFAULT_MEMORY_LIMIT: usize = 1 << 30;
 
 /// The parameters of [`Despot`](crate::planner::Despot). Defaults follow the C++ code
 /// (`include/despot/config.h`) except λ, which follows the paper and ARDESPOT.jl. The
@@ -43,6 +97,11 @@ pub struct DespotConfig {
     /// ε₀: the search stops once the root gap is at most this (default 1e-6 as hard-coded in
     /// the C++ code; ARDESPOT.jl's `epsilon_0`, default 0 there).
     pub epsilon0: f64,
+    /// The most memory, in bytes, the search may set aside up front for its K × D scenario
+    /// streams (default [`DEFAULT_MEMORY_LIMIT`], 1 GiB; the paper's K = 500, D = 90 takes
+    /// 1.4 MB). A larger K × D is refused by [`validate`](DespotConfig::validate) with the
+    /// figure, before anything is allocated.
+    pub memory_limit: usize,
 }
 
 impl Default for DespotConfig {
@@ -55,6 +114,7 @@ impl Default for DespotConfig {
             budget: Budget::Time(Duration::from_secs(1)),
             max_trials: None,
             epsilon0: 1e-6,
+            memory_limit: DEFAULT_MEMORY_LIMIT,
         }
     }
 }
@@ -81,12 +141,7 @@ impl DespotConfig {
                 format!("K = {} exceeds 2^32 − 1", self.scenarios),
             ));
         }
-        if self.depth == 0 {
-            return Err(bad(
-                "depth",
-                "the search depth D must be at least 1 (typically 90)".into(),
-            ));
-        }
+        check_depth(self.depth, "search")?;
         if !(self.lambda >= 0.0 && self.lambda.is_finite()) {
             return Err(bad(
                 "lambda",
@@ -96,18 +151,7 @@ impl DespotConfig {
         if !(0.0..=1.0).contains(&self.xi) {
             return Err(bad("xi", format!("ξ must lie in [0, 1], got {}", self.xi)));
         }
-        match self.budget {
-            Budget::Trials(0) => {
-                return Err(bad(
-                    "budget",
-                    "a trial budget must be at least 1 trial".into(),
-                ));
-            }
-            Budget::Time(t) if t.is_zero() => {
-                return Err(bad("budget", "a time budget must be positive".into()));
-            }
-            _ => {}
-        }
+        self.budget.validate("trial")?;
         if self.max_trials == Some(0) {
             return Err(bad(
                 "max_trials",
@@ -118,6 +162,23 @@ impl DespotConfig {
             return Err(bad(
                 "epsilon0",
                 format!("ε₀ must be finite and ≥ 0, got {}", self.epsilon0),
+            ));
+        }
+        let bytes = self
+            .scenarios
+            .checked_mul(self.depth)
+            .and_then(|n| n.checked_mul(std::mem::size_of::<crate::rng::SiteRng>()));
+        if bytes.is_none_or(|b| b > self.memory_limit) {
+            let need = self.scenarios as f64
+                * self.depth as f64
+                * std::mem::size_of::<crate::rng::SiteRng>() as f64;
+            return Err(bad(
+                "memory_limit",
+                format!(
+                    "K = {} scenarios × D = {} steps need {:.3e} bytes of scenario streams, \
+                     above the limit of {} bytes: lower K or D, or raise memory_limit",
+                    self.scenarios, self.depth, need, self.memory_limit
+                ),
             ));
         }
         Ok(())

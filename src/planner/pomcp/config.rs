@@ -3,7 +3,7 @@
 use std::time::Duration;
 
 use crate::error::{Error, Result};
-use crate::planner::config::Budget;
+use crate::planner::config::{Budget, check_depth};
 
 /// The UCB1 exploration constant c of POMCP's action selection.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -89,36 +89,14 @@ impl PomcpConfig {
     /// # Errors
     /// [`Error::InvalidConfig`] naming the first parameter out of its domain.
     pub fn validate(&self) -> Result<()> {
-        match self.budget {
-            Budget::Trials(0) => {
-                return Err(bad(
-                    "budget",
-                    "a simulation budget must be at least 1 simulation".into(),
-                ));
-            }
-            Budget::Time(t) if t.is_zero() => {
-                return Err(bad("budget", "a time budget must be positive".into()));
-            }
-            _ => {}
-        }
+        self.budget.validate("simulation")?;
         if self.max_simulations == Some(0) {
             return Err(bad(
                 "max_simulations",
                 "the simulation cap must be at least 1 (or None)".into(),
             ));
         }
-        if self.depth == 0 {
-            return Err(bad(
-                "depth",
-                "the simulation depth must be at least 1 (typically 90)".into(),
-            ));
-        }
-        if self.depth > u32::MAX as usize {
-            return Err(bad(
-                "depth",
-                format!("a depth of {} exceeds 2^32 − 1", self.depth),
-            ));
-        }
+        check_depth(self.depth, "simulation")?;
         if let Exploration::Fixed(c) = self.exploration
             && !(c >= 0.0 && c.is_finite())
         {

@@ -1,0 +1,498 @@
+//! Hostile input, as a user might give it by mistake: every case is a typed error that names
+//! what is wrong, or an answer that agrees with an exact one — never a panic, NaN, hang or a
+//! silently wrong result. Each test here failed before the fix it guards.
+
+use std::time::Duration;
+
+use cardespot::dist::{Categorical, Dirichlet, Simplex};
+use cardespot::infer::{
+    EnumerateOptions, ImportanceOptions, Record, enumerate_with, importance_with,
+};
+use cardespot::learn::{AdamConfig, Dataset, Grouped, MapConfig, fit_map};
+use cardespot::models::tiger::Tiger;
+use cardespot::planner::{
+    Budget, Despot, DespotConfig, MAX_DEPTH, Pomcp, PomcpConfig, TrivialLowerBound,
+    TrivialUpperBound,
+};
+use cardespot::prelude::*;
+use cardespot::value::{SiteValue, Value};
+
+// ---------------------------------------------------------------------------------------------
+// Site indices
+
+/// All of the coins `x[i]`, for the given indices, come up heads.
+#[model]
+fn indexed_coins(indices: &'static [i64]) -> bool {
+    let mut all = true;
+    for &i in indices {
+        let x = sample!([i] => Bernoulli::new(0.5)?);
+        all &= x;
+    }
+    all
+}
+
+#[test]
+fn a_negative_index_is_an_error_naming_the_site() {
+    // Before: `x[-1]` was silently `x[4294967295]`.
+    let e = indexed_coins(&[0, -1]).enumerate().unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidIndex {
+                site: "x",
+                position: 0,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("-1"), "{e}");
+}
+
+#[test]
+fn an_index_past_u32_does_not_alias_index_zero() {
+    // Before: `x[2^32]` was `x[0]`, so conditioning on `x[0]` also fixed it, and
+    // P(x[0] ∧ x[2^32] | x[0]) came out 1 where the truth is 0.5.
+    let e = indexed_coins(&[0, 1 << 32])
+        .condition(values! { "x[0]" => true })
+        .enumerate()
+        .unwrap_err();
+    assert!(matches!(e, Error::InvalidIndex { site: "x", .. }), "{e:?}");
+    // The largest valid index is a distinct address: the answer is exact.
+    let q = indexed_coins(&[0, u32::MAX as i64])
+        .condition(values! { "x[0]" => true })
+        .enumerate()
+        .unwrap();
+    assert!((q.probability(|v| *v) - 0.5).abs() < 1e-12);
+}
+
+#[test]
+fn the_same_failure_without_recording() {
+    // The bridge runs models with `Record::Nothing`, where duplicate addresses are not
+    // checked: the index check must not depend on recording.
+    let opts = EnumerateOptions {
+        record: Record::Nothing,
+        ..EnumerateOptions::default()
+    };
+    let e = enumerate_with(&indexed_coins(&[0, 1 << 32]), opts).unwrap_err();
+    assert!(matches!(e, Error::InvalidIndex { .. }), "{e:?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Supports, densities and values
+
+#[model]
+fn huge_uniform(n: usize) -> usize {
+    let k = sample!(UniformInt::new(n)?);
+    k
+}
+
+#[test]
+fn a_support_past_u32_is_not_cut_to_its_low_bits() {
+    // Before: UniformInt::new(2^32 + 2) enumerated 2 outcomes with evidence 4.7e-10.
+    let opts = EnumerateOptions {
+        record: Record::Nothing,
+        max_executions: 1000,
+        ..EnumerateOptions::default()
+    };
+    let e = enumerate_with(&huge_uniform((1usize << 32) + 2), opts).unwrap_err();
+    assert!(
+        matches!(e, Error::TooManyExecutions { limit: 1000 }),
+        "{e:?}"
+    );
+}
+
+#[model]
+fn sparse_prior() -> f64 {
+    let p = sample!(Dirichlet::symmetric(3, 0.5)?);
+    p.as_slice()[0]
+}
+
+#[test]
+fn conditioning_where_a_density_is_unbounded_is_an_error() {
+    // Before: Dirichlet(0.5) at a point with a zero coordinate has log-density +∞, and the
+    // query returned NaN evidence, NaN weights and NaN ESS with no error.
+    let on_boundary = Simplex::from_slice(&[0.0, 0.5, 0.5]);
+    let e = sparse_prior()
+        .condition(values! { "p" => on_boundary })
+        .importance(100, 7)
+        .unwrap_err();
+    assert!(
+        matches!(e, Error::UnboundedDensity { ref site, dist: "Dirichlet" } if site == "p"),
+        "{e:?}"
+    );
+    // Inside the simplex the density is finite and the query is fine.
+    let inside = Simplex::from_slice(&[0.2, 0.3, 0.5]);
+    let q = sparse_prior()
+        .condition(values! { "p" => inside })
+        .importance(10, 7)
+        .unwrap();
+    assert!(q.log_evidence().is_finite());
+}
+
+#[test]
+fn categorical_probabilities_within_tolerance_are_renormalised() {
+    // Before: 1 + 9e-7 was accepted as is, so the probabilities did not sum to 1.
+    let d = Categorical::<usize>::new(&[0.5, 0.5 + 9e-7]).unwrap();
+    let sum: f64 = d.probs().iter().sum();
+    assert!((sum - 1.0).abs() < 1e-15, "{sum}");
+    assert!(Categorical::<usize>::new(&[0.5, 0.5 + 2e-6]).is_err());
+}
+
+#[test]
+fn a_usize_above_i64_max_keeps_its_value() {
+    // Before: usize values ≥ 2^63 wrapped to negative integers.
+    let v = usize::MAX.to_value();
+    assert_eq!(usize::from_value(&v), Some(usize::MAX));
+    assert_eq!(i64::from_value(&v), None);
+    assert_eq!(v, Value::Int(i128::from(u64::MAX)));
+    assert_ne!(v, (-1i64).to_value());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Runaway models and the memory a query takes
+
+/// Flips coins until one comes up tails: fine with a fair coin, endless with `p = 1`.
+#[model]
+fn until_tails(p: f64) -> usize {
+    let mut t = 0;
+    loop {
+        let heads = sample!("flip"[t] => Bernoulli::new(p)?);
+        if !heads {
+            return t;
+        }
+        t += 1;
+    }
+}
+
+#[test]
+fn an_endless_loop_of_sites_stops_with_an_error() {
+    // Before: every query of such a model hung.
+    let e = until_tails(1.0).importance(3, 1).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::TooManySites {
+                limit: cardespot::effects::DEFAULT_MAX_SITES
+            }
+        ),
+        "{e:?}"
+    );
+    let opts = ImportanceOptions {
+        particles: 3,
+        max_sites: 50,
+        ..ImportanceOptions::default()
+    };
+    let e = importance_with(&until_tails(1.0), opts).unwrap_err();
+    assert!(matches!(e, Error::TooManySites { limit: 50 }), "{e:?}");
+    // A fair coin ends: P(t = 0) = 1/2, within 4 standard errors of 2,000 particles.
+    let q = importance_with(
+        &until_tails(0.5),
+        ImportanceOptions {
+            particles: 2000,
+            seed: 3,
+            ..ImportanceOptions::default()
+        },
+    )
+    .unwrap();
+    let p0 = q.probability(|t| *t == 0).mean;
+    assert!((p0 - 0.5).abs() < 4.0 * (0.25f64 / 2000.0).sqrt(), "{p0}");
+}
+
+#[model]
+fn coins(n: usize) -> usize {
+    let mut heads = 0;
+    for i in 0..n {
+        let c = sample!([i] => Bernoulli::new(0.5)?);
+        heads += usize::from(c);
+    }
+    heads
+}
+
+#[test]
+fn an_enumeration_that_outgrows_memory_stops_with_the_figure() {
+    // Before: 24 coin flips, recorded, aborted on memory before the execution limit.
+    let opts = EnumerateOptions {
+        memory_limit: 1 << 20,
+        ..EnumerateOptions::default()
+    };
+    let e = enumerate_with(&coins(24), opts).unwrap_err();
+    assert!(
+        matches!(e, Error::MemoryLimit { what: "exact enumeration", limit, .. } if limit == 1 << 20),
+        "{e:?}"
+    );
+    // Not recording, 2^16 executions fit in 4 MiB (and the answer is exact: E[heads] = 8).
+    let q = enumerate_with(
+        &coins(16),
+        EnumerateOptions {
+            record: Record::Nothing,
+            memory_limit: 4 << 20,
+            ..EnumerateOptions::default()
+        },
+    )
+    .unwrap();
+    let mean: f64 = q.iter().map(|(p, h)| p * *h as f64).sum();
+    assert!((mean - 8.0).abs() < 1e-9, "{mean}");
+}
+
+#[test]
+fn too_many_particles_are_refused_before_allocating() {
+    // Before: particles = usize::MAX overflowed a capacity and panicked.
+    let opts = ImportanceOptions {
+        particles: usize::MAX,
+        ..ImportanceOptions::default()
+    };
+    let e = importance_with(&coins(3), opts).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::MemoryLimit {
+                what: "importance sampling",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn long_runs_still_catch_a_repeated_address() {
+    // The repeat check switches from a scan to a hash set on long runs: 100,000 distinct
+    // indexed sites are fine, and a repeat after many sites is still caught.
+    let opts = ImportanceOptions {
+        particles: 1,
+        seed: 5,
+        ..ImportanceOptions::default()
+    };
+    let q = importance_with(&coins(100_000), opts).unwrap();
+    assert_eq!(q.len(), 1);
+    let e = repeated_late().enumerate().unwrap_err();
+    assert!(
+        matches!(e, Error::DuplicateAddress { ref site } if site == "x[3]"),
+        "{e:?}"
+    );
+}
+
+/// Forty indexed sites, then index 3 again.
+#[model]
+fn repeated_late() -> usize {
+    let mut n = 0;
+    for i in (0..40).chain([3]) {
+        let x = sample!([i] => Bernoulli::new(0.5)?);
+        n += usize::from(x);
+    }
+    n
+}
+
+// ---------------------------------------------------------------------------------------------
+// Planner settings
+
+fn despot_error(cfg: DespotConfig) -> Error {
+    Despot::<Tiger, _, _>::new(cfg, TrivialLowerBound, TrivialUpperBound).unwrap_err()
+}
+
+#[test]
+fn a_time_budget_that_would_overflow_the_clock_is_refused() {
+    // Before: Budget::Time(Duration::MAX) passed validation and the search panicked.
+    let e = despot_error(DespotConfig {
+        budget: Budget::Time(Duration::MAX),
+        ..DespotConfig::default()
+    });
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "budget",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let e = Pomcp::<Tiger>::new(PomcpConfig {
+        budget: Budget::Time(Duration::MAX),
+        ..PomcpConfig::default()
+    })
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "budget",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    // The longest accepted budget still searches (and stops when the tree is solved).
+    assert!(
+        DespotConfig {
+            budget: Budget::Time(Budget::MAX_TIME),
+            ..DespotConfig::default()
+        }
+        .validate()
+        .is_ok()
+    );
+}
+
+#[test]
+fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
+    // Before: depth usize::MAX overflowed a capacity, 2^31 aborted allocating 17 GB, and
+    // K = 10^6 took 2.8 GB whatever the trial count.
+    let e = despot_error(DespotConfig {
+        depth: usize::MAX,
+        ..DespotConfig::default()
+    });
+    assert!(
+        matches!(e, Error::InvalidConfig { param: "depth", .. }),
+        "{e:?}"
+    );
+    let e = despot_error(DespotConfig {
+        scenarios: 1_000_000,
+        ..DespotConfig::default()
+    });
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "memory_limit",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("bytes"), "{e}");
+    // Raising the limit is the way out.
+    assert!(
+        DespotConfig {
+            scenarios: 1_000_000,
+            memory_limit: 4 << 30,
+            ..DespotConfig::default()
+        }
+        .validate()
+        .is_ok()
+    );
+    let e = Pomcp::<Tiger>::new(PomcpConfig {
+        depth: MAX_DEPTH + 1,
+        ..PomcpConfig::default()
+    })
+    .unwrap_err();
+    assert!(
+        matches!(e, Error::InvalidConfig { param: "depth", .. }),
+        "{e:?}"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Learner settings
+
+#[model]
+fn biased_coin<R: Real>() -> bool {
+    let p = sample!(Beta::with_params(R::from_f64(2.0), R::from_f64(2.0))?);
+    let x = sample!(Bernoulli::with_prob(p)?);
+    x
+}
+
+fn coin_data() -> Grouped {
+    let mut d = Dataset::new(&["x"]).unwrap();
+    for i in 0..10 {
+        d.push_values([i % 3 == 0]).unwrap();
+    }
+    d.group()
+}
+
+fn fit_error(cfg: MapConfig) -> Error {
+    fit_map(&biased_coin(), &coin_data(), &cfg).unwrap_err()
+}
+
+#[test]
+fn adam_settings_are_validated() {
+    // Before: β₁ = 2 or ε = −1 returned Ok with a wrong fit.
+    for (adam, param) in [
+        (
+            AdamConfig {
+                beta1: 2.0,
+                ..AdamConfig::default()
+            },
+            "adam.beta1",
+        ),
+        (
+            AdamConfig {
+                beta2: 1.0,
+                ..AdamConfig::default()
+            },
+            "adam.beta2",
+        ),
+        (
+            AdamConfig {
+                eps: -1.0,
+                ..AdamConfig::default()
+            },
+            "adam.eps",
+        ),
+        (
+            AdamConfig {
+                lr: f64::INFINITY,
+                ..AdamConfig::default()
+            },
+            "adam.lr",
+        ),
+    ] {
+        let e = fit_error(MapConfig {
+            adam,
+            steps: 10,
+            ..MapConfig::default()
+        });
+        assert!(
+            matches!(e, Error::InvalidConfig { param: p, .. } if p == param),
+            "{param}: {e:?}"
+        );
+    }
+}
+
+#[test]
+fn learner_sizes_that_would_abort_or_hang_are_refused() {
+    // Before: steps = usize::MAX panicked, 2^34 aborted allocating 137 GB, and a mini-batch
+    // of 2^40 records hung.
+    let e = fit_error(MapConfig {
+        steps: usize::MAX,
+        ..MapConfig::default()
+    });
+    assert!(
+        matches!(e, Error::InvalidConfig { param: "steps", .. }),
+        "{e:?}"
+    );
+    let e = fit_error(MapConfig {
+        steps: 10,
+        batch: Some(1 << 40),
+        ..MapConfig::default()
+    });
+    assert!(
+        matches!(e, Error::InvalidConfig { param: "batch", .. }),
+        "{e:?}"
+    );
+    let e = fit_error(MapConfig {
+        steps: 10,
+        rel_tol: Some(f64::NAN),
+        ..MapConfig::default()
+    });
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "rel_tol",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn record_counts_that_overflow_and_column_free_data_are_refused() {
+    // Before: Grouped::total() wrapped, and a data set with no columns dropped its records.
+    let e = Grouped::from_counts(vec![(Assignment::new(), u64::MAX), (Assignment::new(), 2)])
+        .unwrap_err();
+    assert!(e.to_string().contains("2^64"), "{e}");
+    let e = Dataset::new(&[]).unwrap_err();
+    assert!(e.to_string().contains("at least one column"), "{e}");
+}
