@@ -153,6 +153,17 @@ pub enum Error {
         /// How to get within it.
         hint: &'static str,
     },
+    /// A model with fitted parameters reached a continuous latent site the parameter set has
+    /// no value for.
+    #[error(
+        "site `{site}` is a continuous latent site, but the parameter set has no value for it, \
+         so it would be drawn from its prior: fit it, add it to the parameter file, or condition \
+         or intervene on it"
+    )]
+    MissingParameter {
+        /// The site.
+        site: String,
+    },
     /// A query was given an argument it cannot use (zero particles, a missing site, …).
     #[error("invalid query: {0}")]
     InvalidQuery(String),

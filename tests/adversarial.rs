@@ -8,7 +8,10 @@ use cardespot::dist::{Categorical, Dirichlet, Simplex};
 use cardespot::infer::{
     EnumerateOptions, ImportanceOptions, Record, enumerate_with, importance_with,
 };
-use cardespot::learn::{AdamConfig, Dataset, Grouped, MapConfig, fit_map};
+use cardespot::learn::{
+    AdamConfig, Dataset, FittedParam, Grouped, MapConfig, Params, SupportKind, WithParams, fit_map,
+};
+use cardespot::models::gridworld::LearnedDynamics;
 use cardespot::models::tiger::Tiger;
 use cardespot::planner::{
     Budget, Despot, DespotConfig, MAX_DEPTH, Pomcp, PomcpConfig, TrivialLowerBound,
@@ -495,4 +498,128 @@ fn record_counts_that_overflow_and_column_free_data_are_refused() {
     assert!(e.to_string().contains("2^64"), "{e}");
     let e = Dataset::new(&[]).unwrap_err();
     assert!(e.to_string().contains("at least one column"), "{e}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parameter files
+
+fn coin_params(value: f64) -> Params {
+    Params {
+        model: "biased_coin".into(),
+        params: vec![FittedParam {
+            site: "p".into(),
+            support: SupportKind::Interval {
+                low: 0.0,
+                high: 1.0,
+            },
+            value: vec![value],
+        }],
+    }
+}
+
+#[test]
+fn a_parameter_file_with_unknown_keys_or_non_finite_values_is_refused() {
+    // Before: unknown keys were ignored, and NaN was written as `null`.
+    let mut json = coin_params(0.3).to_json().unwrap();
+    json = json.replacen("\"model\"", "\"modle\": 1, \"model\"", 1);
+    let e = Params::from_json(&json).unwrap_err();
+    assert!(e.to_string().contains("modle"), "{e}");
+    let e = coin_params(f64::NAN).to_json().unwrap_err();
+    assert!(e.to_string().contains("`p`"), "{e}");
+}
+
+#[test]
+fn parameters_must_match_the_model_they_are_plugged_into() {
+    // Before: the model name and support kind were ignored, a repeated site kept the first
+    // value, and a site missing from the set was silently drawn from its prior.
+    let good = WithParams::new(biased_coin::<f64>(), &coin_params(0.3)).unwrap();
+    let q = good.enumerate().unwrap();
+    assert!((q.probability(|x| *x) - 0.3).abs() < 1e-12);
+
+    let other = Params {
+        model: "another_model".into(),
+        ..coin_params(0.3)
+    };
+    let e = WithParams::new(biased_coin::<f64>(), &other).unwrap_err();
+    assert!(e.to_string().contains("another_model"), "{e}");
+
+    let mut twice = coin_params(0.3);
+    twice.params.push(twice.params[0].clone());
+    let e = WithParams::new(biased_coin::<f64>(), &twice).unwrap_err();
+    assert!(e.to_string().contains("twice"), "{e}");
+
+    let mut wrong_support = coin_params(0.3);
+    wrong_support.params[0].support = SupportKind::Positive;
+    let e = WithParams::new(biased_coin::<f64>(), &wrong_support)
+        .unwrap()
+        .enumerate()
+        .unwrap_err();
+    assert!(e.to_string().contains("support"), "{e}");
+
+    let none = Params {
+        model: "biased_coin".into(),
+        params: vec![],
+    };
+    let e = WithParams::new(biased_coin::<f64>(), &none)
+        .unwrap()
+        .importance(100, 1)
+        .unwrap_err();
+    assert!(
+        matches!(e, Error::MissingParameter { ref site } if site == "p"),
+        "{e:?}"
+    );
+    // Fixing the site some other way is fine: P(x | do(p = 0.8)) = 0.8.
+    let q = WithParams::new(biased_coin::<f64>(), &none)
+        .unwrap()
+        .intervene(values! { "p" => 0.8 })
+        .enumerate()
+        .unwrap();
+    assert!((q.probability(|x| *x) - 0.8).abs() < 1e-12);
+}
+
+#[test]
+fn indexed_parameters_need_their_index() {
+    // Before: an unindexed name for an indexed site was accepted and matched nothing.
+    let mut truth = cardespot::models::gridworld::learning::true_params(
+        &cardespot::models::gridworld::Grid::paper(),
+    )
+    .unwrap();
+    let i = truth
+        .params
+        .iter()
+        .position(|p| p.site == "p_uc[0,0]")
+        .unwrap();
+    truth.params[i].site = "p_uc".into();
+    let world = cardespot::models::gridworld::Grid::paper();
+    let learner = cardespot::models::gridworld::learning::grid_learner::<f64>(&world, 0.5);
+    let e = WithParams::new(learner, &truth).unwrap_err();
+    assert!(e.to_string().contains("p_uc[0,0]"), "{e}");
+}
+
+#[test]
+fn learned_dynamics_refuse_vectors_off_the_simplex() {
+    // Before: a vector summing to 2 was silently renormalised.
+    let mut truth = cardespot::models::gridworld::learning::true_params(
+        &cardespot::models::gridworld::Grid::paper(),
+    )
+    .unwrap();
+    let p = truth.params.iter_mut().find(|p| p.site == "p_u").unwrap();
+    p.value.iter_mut().for_each(|x| *x *= 2.0);
+    let e = LearnedDynamics::from_params(&truth).unwrap_err();
+    assert!(e.to_string().contains("p_u"), "{e}");
+}
+
+#[test]
+fn a_learning_rate_that_drives_a_parameter_to_its_edge_is_divergence() {
+    // Before: the fit reported zero evidence in the data, which is possible at the start.
+    let e = fit_error(MapConfig {
+        adam: AdamConfig {
+            lr: 1e6,
+            ..AdamConfig::default()
+        },
+        steps: 50,
+        ..MapConfig::default()
+    });
+    assert!(matches!(e, Error::Diverged { .. }), "{e:?}");
+    assert!(e.to_string().contains("learning rate"), "{e}");
 }

@@ -782,6 +782,15 @@ fn expand_fn(mut func: ItemFn, type_name: Option<Ident>) -> Result<TokenStream, 
             }
         }
 
+        impl #impl_g ::core::fmt::Debug for #struct_name #ty_g #where_c {
+            /// The model's name and arguments' names (the arguments need not be `Debug`).
+            fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+                f.debug_struct(#fn_name_str)
+                    .field("arguments", &#graph_static.arguments)
+                    .finish_non_exhaustive()
+            }
+        }
+
         impl #impl_g ::cardespot::__private::Model<#real_ty> for #struct_name #ty_g #where_c {
             type Output = #output;
 

@@ -80,6 +80,7 @@ impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
         let drawn = msg.value.is_none();
         if drawn {
             msg.value = Some(msg.dist.sample(&mut self.rng));
+            msg.prior_draw = true;
         }
         let Some(v) = &msg.value else {
             return Ok(());

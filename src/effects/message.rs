@@ -24,9 +24,9 @@ pub struct Msg<'a, D: Distribution<R>, R: Real> {
     pub scale: f64,
     /// Set by `block`: handlers further out neither change nor record this site.
     pub blocked: bool,
-    /// Set by `seed`: `value` was drawn from the site's own distribution, so runners treat it
-    /// as a prior draw (not weighted), unlike a value a handler imposed (replay), whose
-    /// probability enters the weight.
+    /// Set by `seed` and by the sampler: `value` was drawn from the site's own distribution, so
+    /// runners treat it as a prior draw (not weighted), unlike a value a handler imposed
+    /// (replay), whose probability enters the weight.
     pub prior_draw: bool,
     /// The site's contribution to the log weight, filled in by the base runner.
     pub log_prob: R,

@@ -379,7 +379,14 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
             if counts[i] == 0 {
                 continue;
             }
-            let ll = record_log_lik(model, &mut state, rec, usage, cfg.max_paths, i)?;
+            let ll = match record_log_lik(model, &mut state, rec, usage, cfg.max_paths, i) {
+                // Possible at the start but not now: the steps drove a parameter onto the edge
+                // of its support (a learning rate too large), which is divergence.
+                Err(Error::ZeroEvidence { site }) if step > 0 => {
+                    return Err(edge_of_support(&state, step, &site));
+                }
+                other => other?,
+            };
             total += ll * (counts[i] as f64 * scale);
         }
         // Strictness: every site a record names must be visited (checked once per record, the
@@ -476,6 +483,41 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
         records: n_total,
         distinct: data.distinct(),
     })
+}
+
+/// The fit made a record impossible at `step`: names the parameter on the edge of its support.
+fn edge_of_support(state: &State, step: usize, record: &str) -> Error {
+    let on_edge = |e: &Entry| {
+        let v = constrain::<f64>(e.support, &e.theta);
+        let edge = v.iter().copied().find(|&x| match e.support {
+            Support::Interval { low, high } => x <= low || x >= high,
+            Support::Positive | Support::Simplex(_) => x <= 0.0,
+            Support::Real | Support::Vector(_) => false,
+        });
+        edge.map(|x| (format!("{}{}", e.site.name, e.index), x))
+    };
+    let (what, value) = state.entries.iter().find_map(on_edge).map_or_else(
+        || {
+            (
+                format!("the log-likelihood of record {record} at step {step}"),
+                f64::NEG_INFINITY,
+            )
+        },
+        |(name, x)| {
+            (
+                format!(
+                    "parameter `{name}` (at step {step}, on the edge of its support, where \
+                     record {record} is impossible)"
+                ),
+                x,
+            )
+        },
+    );
+    Error::Diverged {
+        what,
+        value,
+        hint: "lower the learning rate".into(),
+    }
 }
 
 fn diverged(state: &State, what: &str, value: f64) -> Error {

@@ -44,6 +44,7 @@ impl From<Support> for SupportKind {
 
 /// One fitted parameter: its site address and its value in the support.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FittedParam {
     /// The site address (`"p_u"`, `"p_uc[1,0]"`).
     pub site: String,
@@ -55,6 +56,7 @@ pub struct FittedParam {
 
 /// A set of fitted parameters (point estimates of a model's continuous latent sites).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Params {
     /// The model the parameters were fitted to.
     pub model: String,
@@ -79,8 +81,20 @@ impl Params {
     /// JSON text (floats round-trip bit for bit).
     ///
     /// # Errors
-    /// [`Error::InvalidQuery`] if serialisation fails (non-finite values).
+    /// [`Error::InvalidQuery`] naming the parameter when a value is NaN or infinite (JSON has
+    /// no such numbers), or if serialisation fails.
     pub fn to_json(&self) -> Result<String> {
+        if let Some(p) = self
+            .params
+            .iter()
+            .find(|p| p.value.iter().any(|x| !x.is_finite()))
+        {
+            return Err(Error::InvalidQuery(format!(
+                "parameter `{}` has a non-finite value {:?}, which JSON cannot hold; refit it \
+                 (a diverged fit reports Error::Diverged)",
+                p.site, p.value
+            )));
+        }
         serde_json::to_string_pretty(self)
             .map_err(|e| Error::InvalidQuery(format!("cannot write parameters as JSON: {e}")))
     }
@@ -122,24 +136,65 @@ impl Params {
 #[derive(Clone, Debug)]
 pub struct WithParams<M> {
     model: M,
-    keys: Vec<(AddrKey, Vec<f64>)>,
+    keys: Vec<(AddrKey, SupportKind, Vec<f64>)>,
+}
+
+/// An address with `arity` index components, for a hint.
+fn example_address(name: &str, arity: u8) -> String {
+    if arity == 0 {
+        name.to_string()
+    } else {
+        let zeros = vec!["0"; usize::from(arity)].join(",");
+        format!("{name}[{zeros}]")
+    }
 }
 
 impl<M: ModelInfo> WithParams<M> {
     /// Plugs `params` into `model`.
     ///
+    /// When a query runs, a parameter's support must be its site's, and a continuous latent
+    /// site that the set has no value for, and that nothing else fixes (conditioning, `do`),
+    /// is [`Error::MissingParameter`] rather than a silent draw from its prior.
+    ///
     /// # Errors
     /// [`Error::BadAddress`] for a malformed address in `params`, [`Error::UnknownSite`] for one
-    /// the model lacks.
+    /// the model lacks, [`Error::InvalidQuery`] for parameters fitted to another model (by
+    /// name), a site given twice, or an address whose index does not match its site's (an
+    /// unindexed name for an indexed site, or the wrong number of components).
     pub fn new(model: M, params: &Params) -> Result<Self> {
         let graph = model.graph();
-        let mut keys = Vec::with_capacity(params.params.len());
+        if !params.model.is_empty() && params.model != graph.model {
+            return Err(Error::InvalidQuery(format!(
+                "the parameters were fitted to model `{}`, not `{}`; load the file that belongs \
+                 to this model",
+                params.model, graph.model
+            )));
+        }
+        let mut keys: Vec<(AddrKey, SupportKind, Vec<f64>)> =
+            Vec::with_capacity(params.params.len());
         for p in &params.params {
             let key = AddrKey::parse(&p.site)?;
-            if graph.site(&key.name).is_none() {
+            let Some(site) = graph.site(&key.name) else {
                 return Err(graph.unknown_site("with_params", &key.name));
+            };
+            let given = key.index.as_slice().len();
+            if given != usize::from(site.arity) {
+                return Err(Error::InvalidQuery(format!(
+                    "parameter `{}` has {given} index components, but site `{}` has {}: name \
+                     each instance, e.g. `{}`",
+                    p.site,
+                    site.name,
+                    site.arity,
+                    example_address(site.name, site.arity)
+                )));
             }
-            keys.push((key, p.value.clone()));
+            if keys.iter().any(|(k, _, _)| *k == key) {
+                return Err(Error::InvalidQuery(format!(
+                    "parameter `{}` is given twice; keep one value per site",
+                    p.site
+                )));
+            }
+            keys.push((key, p.support, p.value.clone()));
         }
         Ok(WithParams { model, keys })
     }
@@ -147,30 +202,49 @@ impl<M: ModelInfo> WithParams<M> {
 
 /// The handler [`WithParams`] installs.
 pub struct ParamValuesHandler<'a, H> {
-    keys: &'a [(AddrKey, Vec<f64>)],
+    keys: &'a [(AddrKey, SupportKind, Vec<f64>)],
     next: H,
 }
 
 impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
     #[inline]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        if !msg.blocked
-            && msg.intervention.is_none()
-            && msg.dist.support().is_some()
-            && let Some((_, v)) = self.keys.iter().find(|(k, _)| k.matches(&msg.addr))
-        {
-            let flat: smallvec::SmallVec<[R; 8]> = v.iter().map(|x| R::from_f64(*x)).collect();
-            let value = msg
-                .dist
-                .value_from_flat(&flat)
-                .ok_or_else(|| Error::WrongType {
-                    handler: "with_params",
+        let support = msg.dist.support();
+        let free = !msg.blocked && msg.intervention.is_none();
+        let Some(support) = support.filter(|_| free) else {
+            return self.next.sample(msg);
+        };
+        let Some((_, kind, v)) = self.keys.iter().find(|(k, _, _)| k.matches(&msg.addr)) else {
+            // Not in the set: fine if something further out fixes the site (evidence, `do`),
+            // an error if it would be drawn from its prior.
+            self.next.sample(msg)?;
+            if msg.prior_draw && !msg.observed && msg.intervention.is_none() {
+                return Err(Error::MissingParameter {
                     site: msg.addr.to_string(),
-                    expected: <D::Value as crate::value::SiteValue>::TYPE_NAME,
-                    got: "a parameter of another dimension",
-                })?;
-            msg.intervention = Some(value);
+                });
+            }
+            return Ok(());
+        };
+        let expected = SupportKind::from(support);
+        if *kind != expected {
+            return Err(Error::InvalidQuery(format!(
+                "parameter `{}` was saved with support {kind:?}, but the site's {} has support \
+                 {expected:?}; the file belongs to another version of the model",
+                msg.addr,
+                msg.dist.name()
+            )));
         }
+        let flat: smallvec::SmallVec<[R; 8]> = v.iter().map(|x| R::from_f64(*x)).collect();
+        let value = msg
+            .dist
+            .value_from_flat(&flat)
+            .ok_or_else(|| Error::WrongType {
+                handler: "with_params",
+                site: msg.addr.to_string(),
+                expected: <D::Value as crate::value::SiteValue>::TYPE_NAME,
+                got: "a parameter of another dimension",
+            })?;
+        msg.intervention = Some(value);
         self.next.sample(msg)
     }
 }

@@ -65,16 +65,29 @@ impl LearnedDynamics {
                 Error::InvalidQuery(format!("the parameter set has no site `{site}`"))
             })
         };
-        let p_u = Categorical::from_weights(get("p_u")?)?;
+        // A saved probability vector must be one (not merely non-negative weights): a file
+        // whose vectors are off the simplex is an error naming the site, never renormalised.
+        fn probs<T: crate::value::Category>(site: &str, v: &[f64]) -> Result<Categorical<T>> {
+            Categorical::new(v).map_err(|e| {
+                Error::InvalidQuery(format!(
+                    "parameter `{site}` is not a probability vector of {} entries summing to 1: \
+                     {e}",
+                    T::COUNT.map_or_else(|| "any number of".to_string(), |n| n.to_string())
+                ))
+            })
+        }
+        let p_u = probs("p_u", get("p_u")?)?;
         let mut p_uc = Vec::with_capacity(12);
         for a in 0..4 {
             for u in 0..3 {
-                p_uc.push(Categorical::from_weights(get(&format!("p_uc[{a},{u}]"))?)?);
+                let site = format!("p_uc[{a},{u}]");
+                p_uc.push(probs(&site, get(&site)?)?);
             }
         }
         let mut p_0 = Vec::with_capacity(4);
         for a in 0..4 {
-            p_0.push(Categorical::from_weights(get(&format!("p_0[{a}]"))?)?);
+            let site = format!("p_0[{a}]");
+            p_0.push(probs(&site, get(&site)?)?);
         }
         Ok(LearnedDynamics { p_u, p_uc, p_0 })
     }
