@@ -73,6 +73,25 @@ fn no_value(addr: &Addr) -> Error {
     ))
 }
 
+/// A distribution constructor's error at a site, naming the site (the `?` in
+/// `sample!(Bernoulli::new(p)?)`); other errors pass through unchanged.
+#[cold]
+#[inline(never)]
+pub fn at_site<E: Into<Error>>(error: E, site: &'static SiteInfo, index: Index) -> Error {
+    match error.into() {
+        Error::InvalidParameter {
+            dist,
+            param,
+            reason,
+        } => Error::InvalidParameter {
+            dist,
+            param,
+            reason: format!("{reason} (at site `{}`)", Addr { site, index }),
+        },
+        other => other,
+    }
+}
+
 /// Converts an index expression to a component of a site index, without loss: the range
 /// check happens in [`index`], which names the site.
 pub trait IndexComponent {

@@ -623,3 +623,31 @@ fn a_learning_rate_that_drives_a_parameter_to_its_edge_is_divergence() {
     assert!(matches!(e, Error::Diverged { .. }), "{e:?}");
     assert!(e.to_string().contains("learning rate"), "{e}");
 }
+
+/// A coin per step, with probabilities from the caller.
+#[model]
+fn coins_with(probs: &'static [f64]) -> usize {
+    let mut heads = 0;
+    for (t, &p) in probs.iter().enumerate() {
+        let c = sample!("flip"[t] => Bernoulli::new(p)?);
+        heads += usize::from(c);
+    }
+    heads
+}
+
+#[test]
+fn a_constructor_error_inside_a_model_names_its_site() {
+    // Before: the error named the parameter and distribution, not the site in the model.
+    let e = coins_with(&[0.5, 0.5, 1.5]).enumerate().unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidParameter {
+                dist: "Bernoulli",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("at site `flip[2]`"), "{e}");
+}

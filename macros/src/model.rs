@@ -246,13 +246,40 @@ impl Rewriter {
             quote!(::cardespot::__private::index(&#sites[#i], &[#(#comps),*])?)
         };
         let dist = &args.dist;
+        // `Dist::new(..)?`, the usual form: a constructor error is returned naming the site.
+        let dist_value = match dist {
+            Expr::Try(t) => {
+                let inner = &t.expr;
+                quote_spanned! {dist.span()=>
+                    match #inner {
+                        ::core::result::Result::Ok(d) => d,
+                        ::core::result::Result::Err(e) => {
+                            return ::core::result::Result::Err(::cardespot::__private::at_site(
+                                e,
+                                &#sites[#i],
+                                __cardespot_ix,
+                            ));
+                        }
+                    }
+                }
+            }
+            _ => quote!(#dist),
+        };
         let tokens = if let Some(value) = &args.value {
             quote_spanned! {dist.span()=>
-                ::cardespot::__private::observe(&mut *#h, &#sites[#i], #index, #dist, #value)?
+                {
+                    let __cardespot_ix = #index;
+                    let __cardespot_d = #dist_value;
+                    ::cardespot::__private::observe(&mut *#h, &#sites[#i], __cardespot_ix, __cardespot_d, #value)?
+                }
             }
         } else {
             quote_spanned! {dist.span()=>
-                ::cardespot::__private::sample(&mut *#h, &#sites[#i], #index, #dist)?
+                {
+                    let __cardespot_ix = #index;
+                    let __cardespot_d = #dist_value;
+                    ::cardespot::__private::sample(&mut *#h, &#sites[#i], __cardespot_ix, __cardespot_d)?
+                }
             }
         };
         match syn::parse2(tokens) {
