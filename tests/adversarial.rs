@@ -651,3 +651,21 @@ fn a_constructor_error_inside_a_model_names_its_site() {
     );
     assert!(e.to_string().contains("at site `flip[2]`"), "{e}");
 }
+
+#[test]
+fn shapes_too_large_to_score_in_f64_are_refused() {
+    use cardespot::dist::{Beta, Gamma, MAX_SHAPE};
+    // Before: Beta(1e300, 1e300) had a log-density of 2.4e296 at 0.5 (the truth is about 346).
+    let e = Beta::new(1e300, 1e300).unwrap_err();
+    assert!(
+        matches!(e, Error::InvalidParameter { dist: "Beta", .. }),
+        "{e:?}"
+    );
+    assert!(Gamma::new(1e11, 1.0).is_err());
+    assert!(Dirichlet::new(&[1.0, 1e12]).is_err());
+    // At the largest accepted shape the log-density is still accurate: 60-digit values.
+    let b = Beta::new(MAX_SHAPE, MAX_SHAPE).unwrap();
+    assert!((b.log_prob(&0.5) - 11.633707702592974).abs() < 1e-4);
+    let g = Gamma::new(MAX_SHAPE, 1.0).unwrap();
+    assert!((g.log_prob(&MAX_SHAPE) - (-12.431863998183234)).abs() < 1e-4);
+}

@@ -3,7 +3,7 @@
 use rand_distr::Distribution as _;
 
 use super::Distribution;
-use super::validate::{invalid, positive};
+use super::validate::{invalid, shape};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -63,8 +63,8 @@ impl<R: Real> Beta<R> {
     ///
     /// As for [`Beta::new`].
     pub fn with_params(alpha: R, beta: R) -> Result<Self> {
-        let a = positive(NAME, "alpha", alpha.to_f64())?;
-        let b = positive(NAME, "beta", beta.to_f64())?;
+        let a = shape(NAME, "alpha", alpha.to_f64())?;
+        let b = shape(NAME, "beta", beta.to_f64())?;
         let sampler = rand_distr::Beta::new(a, b)
             .map_err(|e| invalid(NAME, "alpha", format!("rejected by the sampler: {e}")))?;
         Ok(Beta {
@@ -94,7 +94,13 @@ impl<R: Real> Distribution<R> for Beta<R> {
     }
 
     fn sample<G: rand::Rng + ?Sized>(&self, rng: &mut G) -> R {
-        R::from_f64(self.sampler.sample(rng))
+        // A draw rounded onto 0 or 1 (small shapes) is moved just inside the support (0, 1),
+        // so that it has a finite density.
+        R::from_f64(
+            self.sampler
+                .sample(rng)
+                .clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON / 2.0),
+        )
     }
 
     fn log_prob(&self, value: &R) -> R {

@@ -6,7 +6,7 @@ use rand::RngExt;
 use smallvec::SmallVec;
 
 use super::Distribution;
-use super::validate::{Indexed, invalid, positive};
+use super::validate::{Indexed, invalid, shape};
 use crate::error::Result;
 use crate::real::Real;
 use crate::value::{SiteValue, Value};
@@ -214,7 +214,7 @@ impl<R: Real> Dirichlet<R> {
         }
         let mut total = 0.0;
         for (i, a) in concentration.iter().enumerate() {
-            let alpha = positive(NAME, Indexed("concentration", i), a.to_f64())?;
+            let alpha = shape(NAME, Indexed("concentration", i), a.to_f64())?;
             total += alpha;
             Coord::new(alpha).map_err(|e| {
                 invalid(
@@ -276,7 +276,8 @@ impl<R: Real> Distribution<R> for Dirichlet<R> {
         }
         if max == f64::NEG_INFINITY {
             // Every draw underflowed, which only happens for vanishing concentrations; as
-            // α → 0 the Dirichlet tends to the vertex i with probability αᵢ / Σα.
+            // α → 0 the Dirichlet tends to the vertex i with probability αᵢ / Σα (drawn just
+            // inside the simplex, as below).
             let total: f64 = coords.iter().map(|c| c.alpha).sum();
             let u = rng.random::<f64>() * total;
             let mut acc = 0.0;
@@ -290,7 +291,13 @@ impl<R: Real> Distribution<R> for Dirichlet<R> {
             }
             return Simplex(
                 (0..coords.len())
-                    .map(|i| if i == vertex { R::one() } else { R::zero() })
+                    .map(|i| {
+                        if i == vertex {
+                            R::one()
+                        } else {
+                            R::from_f64(f64::MIN_POSITIVE)
+                        }
+                    })
                     .collect(),
             );
         }
@@ -300,7 +307,14 @@ impl<R: Real> Distribution<R> for Dirichlet<R> {
             *l = (*l - max).exp();
             sum += *l;
         }
-        Simplex(logs.iter().map(|&g| R::from_f64(g / sum)).collect())
+        // A coordinate that underflowed to 0 is moved to the least positive normal float: the
+        // point stays on the simplex within rounding but inside its open interior, where the
+        // density is finite.
+        Simplex(
+            logs.iter()
+                .map(|&g| R::from_f64((g / sum).max(f64::MIN_POSITIVE)))
+                .collect(),
+        )
     }
 
     fn log_prob(&self, value: &Simplex<R>) -> R {
@@ -479,12 +493,15 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
         let n = 20_000;
         let mut second = 0;
+        let tiny = f64::MIN_POSITIVE;
         for _ in 0..n {
             let x = d.sample(&mut rng);
+            // A vertex, just inside the simplex, where the density is finite.
             assert!(
-                x.as_slice() == [1.0, 0.0] || x.as_slice() == [0.0, 1.0],
+                x.as_slice() == [1.0, tiny] || x.as_slice() == [tiny, 1.0],
                 "{x:?}"
             );
+            assert!(d.log_prob(&x).is_finite(), "{x:?}");
             second += (x[1] == 1.0) as usize;
         }
         // The vertex probabilities tend to αᵢ / Σα = (1/4, 3/4).
@@ -540,7 +557,7 @@ mod tests {
         let e = Dirichlet::new(&[f64::MAX, f64::MAX])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("`concentration`") && e.contains("sum"), "{e}");
+        assert!(e.contains("`concentration[0]`") && e.contains("1e10"), "{e}");
         let e = Dirichlet::uniform(0).unwrap_err().to_string();
         assert!(e.contains("`k`") && e.contains("at least 2"), "{e}");
         let e = Dirichlet::<f64>::with_concentration(&[0.0, 1.0])

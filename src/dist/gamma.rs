@@ -63,7 +63,7 @@ impl<R: Real> Gamma<R> {
     ///
     /// As for [`Gamma::new`].
     pub fn with_params(shape: R, rate: R) -> Result<Self> {
-        let a = positive(NAME, "shape", shape.to_f64())?;
+        let a = super::validate::shape(NAME, "shape", shape.to_f64())?;
         let b = positive(NAME, "rate", rate.to_f64())?;
         let scale = 1.0 / b;
         if !scale.is_finite() {
@@ -104,7 +104,9 @@ impl<R: Real> Distribution<R> for Gamma<R> {
     }
 
     fn sample<G: rand::Rng + ?Sized>(&self, rng: &mut G) -> R {
-        R::from_f64(self.sampler.sample(rng))
+        // A draw that underflowed to 0 (small shapes) is moved to the least positive normal
+        // float, inside the support (0, ∞), so that it has a finite density.
+        R::from_f64(self.sampler.sample(rng).clamp(f64::MIN_POSITIVE, f64::MAX))
     }
 
     fn log_prob(&self, value: &R) -> R {

@@ -33,6 +33,7 @@ mod param;
 mod uniform;
 mod uniform_int;
 mod validate;
+pub use validate::MAX_SHAPE;
 
 pub use bernoulli::Bernoulli;
 pub use beta::Beta;

@@ -52,6 +52,29 @@ pub(crate) fn positive(dist: &'static str, param: impl fmt::Display, x: f64) -> 
     }
 }
 
+/// The largest shape or concentration parameter accepted (10¹⁰): the log-densities of Beta,
+/// Gamma and Dirichlet subtract log-gamma terms of about shape · ln(shape), so in f64 their
+/// absolute error grows with the shape (measured against 60-digit arithmetic: 3·10⁻⁵ at 10¹⁰,
+/// 5·10⁻³ at 10¹², and meaningless past 10¹⁵).
+pub const MAX_SHAPE: f64 = 1e10;
+
+/// `x` must be positive, finite and at most [`MAX_SHAPE`].
+pub(crate) fn shape(dist: &'static str, param: impl fmt::Display, x: f64) -> Result<f64> {
+    let x = positive(dist, &param, x)?;
+    if x > MAX_SHAPE {
+        return Err(invalid(
+            dist,
+            param,
+            format!(
+                "must be at most 1e10, got {x:e}: above it the log-density cannot be computed \
+                 accurately in f64 (the distribution is then nearly a point mass: use Delta, or \
+                 a Normal with the same mean and variance)"
+            ),
+        ));
+    }
+    Ok(x)
+}
+
 /// `x` must be finite and non-negative.
 pub(crate) fn non_negative(dist: &'static str, param: impl fmt::Display, x: f64) -> Result<f64> {
     if x >= 0.0 && x.is_finite() {

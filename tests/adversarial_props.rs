@@ -1,0 +1,93 @@
+//! Random and extreme inputs to every distribution constructor: the result is an
+//! `InvalidParameter` error naming the distribution, or a distribution whose draws and
+//! log-densities are never NaN and never +∞ — whatever the parameters.
+
+use cardespot::dist::{
+    Bernoulli, Beta, Categorical, Dirichlet, Distribution, Gamma, MultivariateNormal, Normal,
+    Uniform, UniformInt,
+};
+use cardespot::nalgebra::{Matrix2, Vector2};
+use cardespot::rng::stream;
+use cardespot::{Error, Result};
+use proptest::prelude::*;
+
+/// Ordinary values, boundaries and the values users get wrong.
+fn extreme() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        3 => -10.0f64..10.0,
+        1 => Just(0.0),
+        1 => Just(-0.0),
+        1 => Just(1.0),
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(f64::MAX),
+        1 => Just(f64::MIN_POSITIVE),
+        1 => Just(5e-324),
+        1 => Just(1e300),
+        1 => Just(1e-300),
+        1 => Just(1.0 + 1e-7),
+    ]
+}
+
+/// Either an error naming `dist`, or draws and densities that are never NaN or +∞.
+fn check<D: Distribution<f64>>(
+    made: Result<D>,
+    dist: &str,
+    probe: &[D::Value],
+) -> std::result::Result<(), TestCaseError> {
+    match made {
+        Err(Error::InvalidParameter { dist: d, .. }) => {
+            prop_assert_eq!(d, dist);
+        }
+        Err(other) => prop_assert!(false, "{dist}: unexpected error {other:?}"),
+        Ok(d) => {
+            let mut rng = stream(11, 0, 0);
+            for _ in 0..20 {
+                let x = d.sample(&mut rng);
+                let lp = d.log_prob(&x);
+                prop_assert!(!lp.is_nan() && lp != f64::INFINITY, "{dist}: log_prob {lp}");
+            }
+            for x in probe {
+                let lp = d.log_prob(x);
+                prop_assert!(!lp.is_nan() && lp != f64::INFINITY, "{dist}: log_prob {lp}");
+            }
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn scalar_distributions(a in extreme(), b in extreme(), x in extreme()) {
+        check(Bernoulli::new(a), "Bernoulli", &[true, false])?;
+        check(Normal::new(a, b), "Normal", &[x, a])?;
+        check(Uniform::new(a, b), "Uniform", &[x, a, b])?;
+        check(Gamma::new(a, b), "Gamma", &[x, 0.0])?;
+        // Beta's density is unbounded at 0 and 1 for shapes below 1: probes stay inside.
+        let inside = if x > 0.0 && x < 1.0 { x } else { 0.5 };
+        check(Beta::new(a, b), "Beta", &[inside])?;
+    }
+
+    #[test]
+    fn vector_distributions(ws in proptest::collection::vec(extreme(), 1..6), x in extreme()) {
+        check(Categorical::<usize>::new(&ws), "Categorical", &[0, ws.len() + 3])?;
+        check(Categorical::<usize>::from_weights(&ws), "Categorical", &[0])?;
+        let probe = cardespot::dist::Simplex::from_slice(&vec![1.0 / ws.len() as f64; ws.len()]);
+        check(Dirichlet::new(&ws), "Dirichlet", &[probe])?;
+        let n = (x.abs().min(1e6)) as usize;
+        check(UniformInt::new(n), "UniformInt", &[0, n.saturating_sub(1)])?;
+    }
+
+    #[test]
+    fn multivariate_normal(m in extreme(), s in extreme(), r in extreme(), x in extreme()) {
+        let cov = Matrix2::new(s, r, r, s);
+        check(
+            MultivariateNormal::new(Vector2::new(m, 0.0), cov),
+            "MultivariateNormal",
+            &[Vector2::new(x, x)],
+        )?;
+    }
+}
