@@ -116,6 +116,7 @@
 
 extern crate self as cardespot;
 
+mod cast;
 pub mod causal;
 pub mod dist;
 pub mod effects;

@@ -231,7 +231,8 @@ impl Rewriter {
             name,
             kind_observe: observe,
             indexed: !index_exprs.is_empty(),
-            arity: index_exprs.len() as u8,
+            // At most three components: checked above.
+            arity: u8::try_from(index_exprs.len()).unwrap_or(3),
             deps,
             span,
         });

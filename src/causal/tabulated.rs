@@ -347,7 +347,7 @@ impl<P: Tabular> Builder<'_, P> {
         if let Some(last) = self.outcomes[start..].last_mut() {
             last.cum = f64::INFINITY;
         }
-        self.offsets.push(self.outcomes.len() as u32);
+        self.offsets.push(crate::cast::id32(self.outcomes.len()));
         Ok(())
     }
 
@@ -415,7 +415,7 @@ fn index_states<P: Tabular>(
     let mut index = AHashMap::new();
     for s in states {
         if !index.contains_key(&s) {
-            index.insert(s.clone(), list.len() as u32);
+            index.insert(s.clone(), crate::cast::id32(list.len()));
             list.push(s);
         }
     }

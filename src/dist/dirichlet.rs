@@ -557,7 +557,10 @@ mod tests {
         let e = Dirichlet::new(&[f64::MAX, f64::MAX])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("`concentration[0]`") && e.contains("1e10"), "{e}");
+        assert!(
+            e.contains("`concentration[0]`") && e.contains("1e10"),
+            "{e}"
+        );
         let e = Dirichlet::uniform(0).unwrap_err().to_string();
         assert!(e.contains("`k`") && e.contains("at least 2"), "{e}");
         let e = Dirichlet::<f64>::with_concentration(&[0.0, 1.0])

@@ -220,7 +220,7 @@ impl Index {
     pub fn new(ix: &[u32]) -> Index {
         assert!(ix.len() <= 3, "a site index has at most three components");
         let mut out = Index {
-            len: ix.len() as u8,
+            len: crate::cast::small_u8(ix.len()),
             ix: [0; 3],
         };
         out.ix[..ix.len()].copy_from_slice(ix);

@@ -7,7 +7,7 @@ use crate::effects::DEFAULT_MAX_SITES;
 use crate::effects::addr::RepeatCheck;
 use crate::effects::{Enumerator, Model, SiteInfo};
 use crate::error::{Error, Result};
-use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory};
+use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
 use crate::infer::weighted::{Record, Recorder, Weighted};
 use crate::infer::{Row, Table};
 use crate::real::log_sum_exp;
@@ -114,7 +114,7 @@ pub fn enumerate_with<M: Model<f64>>(
                     outputs.push(out);
                     log_w.push(e.log_joint);
                     if recording {
-                        ranges.push((start as u32, records.len() as u32));
+                        ranges.push(record_range(start, records.len())?);
                     } else {
                         records.truncate(start);
                     }

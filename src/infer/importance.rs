@@ -9,7 +9,7 @@ use crate::effects::DEFAULT_MAX_SITES;
 use crate::effects::addr::RepeatCheck;
 use crate::effects::{Model, Sampler, SiteInfo};
 use crate::error::{Error, Result};
-use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory};
+use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
 use crate::infer::weighted::{Record, Recorder, Weighted};
 use crate::infer::{Row, Table};
 use crate::real::log_sum_exp;
@@ -175,7 +175,7 @@ pub fn importance_with<M: Model<f64>>(
                         "record fewer sites (Record::Only or Record::Nothing), use fewer \
                          particles, or raise memory_limit",
                     )?;
-                    ranges.push((start as u32, records.len() as u32));
+                    ranges.push(record_range(start, records.len())?);
                 }
             }
             Err(Error::Pruned) => {

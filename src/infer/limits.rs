@@ -28,3 +28,19 @@ pub(crate) fn check_memory(
     }
     Ok(())
 }
+
+/// One run's records, `start..end` of the query's record list, as the `u32` range the results
+/// store; [`Error::MemoryLimit`] past 2³² − 1 records (a limit raised that far).
+#[inline]
+pub(crate) fn record_range(start: usize, end: usize) -> Result<(u32, u32)> {
+    match (u32::try_from(start), u32::try_from(end)) {
+        (Ok(a), Ok(b)) => Ok((a, b)),
+        _ => Err(Error::MemoryLimit {
+            what: "the records of a query",
+            bytes: (end * RECORD_BYTES) as f64,
+            limit: u32::MAX as usize * RECORD_BYTES,
+            hint: "a query keeps at most 2^32 − 1 site records: record fewer sites \
+                   (Record::Only or Record::Nothing)",
+        }),
+    }
+}

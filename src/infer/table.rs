@@ -40,7 +40,8 @@ pub struct Table {
 }
 
 fn round_to(x: f64, digits: u32) -> f64 {
-    let f = 10f64.powi(digits as i32);
+    // Past 308 digits 10^digits is infinite anyway; the clamp keeps the exponent in range.
+    let f = 10f64.powi(i32::try_from(digits.min(400)).unwrap_or(400));
     let r = (x * f).round() / f;
     if r == 0.0 { 0.0 } else { r }
 }

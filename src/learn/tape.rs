@@ -53,7 +53,7 @@ pub fn len() -> usize {
 fn push(a: u32, da: f64, b: u32, db: f64) -> u32 {
     TAPE.with(|t| {
         let mut t = t.borrow_mut();
-        let i = t.len() as u32;
+        let i = crate::cast::id32(t.len());
         t.push(Node { a, b, da, db });
         i
     })

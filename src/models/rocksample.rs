@@ -15,6 +15,13 @@
 //! The bounds of the C++ example (its defaults): [`RockSampleEastBound`] ("go east" in
 //! closed form, 10·γ^(n − x − 1)) and the exact MDP upper bound
 //! ([`MdpUpperBound`](crate::planner::MdpUpperBound)), with λ = 0.
+// Coordinates and rock masks convert between integer types: the side n is at most 255 and
+// there are at most 20 rocks (both checked by the constructors), so every such cast is exact.
+#![allow(
+    clippy::cast_possible_truncation,
+    clippy::cast_possible_wrap,
+    clippy::cast_sign_loss
+)]
 
 use rand::RngExt;
 

@@ -23,6 +23,13 @@
 //! The bounds of the C++ example (its defaults): [`TagBounds::lower`] is the mode-state
 //! MDP-policy rollout ("MODE-MDP"), [`TagBounds::upper`] the shortest-path bound ("SP"), and
 //! λ = 0.01.
+// Cell, coordinate and action indices convert between integer types: the board has 29 cells
+// of at most 10 × 5 coordinates, so every such cast is exact.
+#![allow(
+    clippy::cast_possible_truncation,
+    clippy::cast_possible_wrap,
+    clippy::cast_sign_loss
+)]
 
 use rand::RngExt;
 use smallvec::SmallVec;

@@ -568,7 +568,7 @@ where
         self.cur_ids.extend_from_slice(ids);
         self.cur_groups.clear();
         if !states.is_empty() {
-            self.cur_groups.push((0, states.len() as u32));
+            self.cur_groups.push((0, crate::cast::id32(states.len())));
         }
         let mut first_action = None;
         let mut value = 0.0;
@@ -621,23 +621,23 @@ where
                 if same {
                     // One observation: the survivors stay one group, moved without regrouping.
                     if !self.step_states.is_empty() {
-                        let start = self.next_states.len() as u32;
+                        let start = crate::cast::id32(self.next_states.len());
                         self.next_states.append(&mut self.step_states);
                         self.next_ids.append(&mut self.step_ids);
                         self.next_groups
-                            .push((start, self.next_states.len() as u32 - start));
+                            .push((start, crate::cast::id32(self.next_states.len()) - start));
                     }
                     continue;
                 }
                 self.grouper.group(&self.step_obs);
                 for g in 0..self.grouper.len() {
-                    let start = self.next_states.len() as u32;
+                    let start = crate::cast::id32(self.next_states.len());
                     for &i in self.grouper.members(g) {
                         self.next_states.push(self.step_states[i as usize].clone());
                         self.next_ids.push(self.step_ids[i as usize]);
                     }
                     self.next_groups
-                        .push((start, self.next_states.len() as u32 - start));
+                        .push((start, crate::cast::id32(self.next_states.len()) - start));
                 }
             }
             std::mem::swap(&mut self.cur_states, &mut self.next_states);

@@ -284,7 +284,7 @@ where
         if discount.to_bits() != self.discount.to_bits() {
             self.discount = discount;
             self.discounts = (0..=self.config.depth)
-                .map(|d| discount.powi(d as i32))
+                .map(|d| discount.powi(crate::cast::exponent(d)))
                 .collect();
         }
         self.seed = seed;
@@ -309,13 +309,13 @@ where
             self.sample.swap(i, j);
         }
         self.states.append(&mut self.sample);
-        self.ids.extend(0..k as u32);
+        self.ids.extend(0..crate::cast::id32(k));
         self.vnodes.push(VNode {
             parent: NONE,
             depth: 0,
             obs: None,
             start: 0,
-            len: k as u32,
+            len: crate::cast::id32(k),
             lower: 0.0,
             upper: 0.0,
             util: 0.0,
@@ -477,7 +477,7 @@ where
         let lambda = self.config.lambda;
         let node = &mut self.vnodes[v];
         node.default_value = disc * lb.value;
-        node.default_action = lb.action as u32;
+        node.default_action = crate::cast::id32(lb.action);
         node.lower = node.default_value;
         node.util = disc * ub;
         node.upper = disc * ub - lambda;
@@ -495,10 +495,10 @@ where
         let disc = self.discounts[depth];
         let w = 1.0 / self.config.scenarios as f64;
         let lambda = self.config.lambda;
-        let first_q = self.qnodes.len() as u32;
+        let first_q = crate::cast::id32(self.qnodes.len());
         legal_actions_into(model, &self.states[start..start + len], &mut self.legal);
         self.vnodes[v].first_q = first_q;
-        self.vnodes[v].n_q = self.legal.len() as u32;
+        self.vnodes[v].n_q = crate::cast::id32(self.legal.len());
         for i in 0..self.legal.len() {
             let a = self.legal[i];
             self.step_states.clear();
@@ -522,23 +522,23 @@ where
             let reward = disc * w * rsum - lambda;
             let q = self.qnodes.len();
             self.grouper.group(&self.step_obs);
-            let first_child = self.vnodes.len() as u32;
+            let first_child = crate::cast::id32(self.vnodes.len());
             // Children's particles go to a scratch buffer for their bounds; a child stores
             // them in the arena only if it is expanded later (`materialise`).
             self.child_states.clear();
             self.child_ids.clear();
             for g in 0..self.grouper.len() {
-                let cstart = self.child_states.len() as u32;
+                let cstart = crate::cast::id32(self.child_states.len());
                 for &i in self.grouper.members(g) {
                     self.child_states.push(self.step_states[i as usize].clone());
                     self.child_ids.push(self.step_ids[i as usize]);
                 }
                 self.vnodes.push(VNode {
-                    parent: q as u32,
-                    depth: depth as u32 + 1,
+                    parent: crate::cast::id32(q),
+                    depth: crate::cast::id32(depth) + 1,
                     obs: Some(self.grouper.key(g)),
                     start: NONE,
-                    len: self.child_states.len() as u32 - cstart,
+                    len: crate::cast::id32(self.child_states.len()) - cstart,
                     lower: 0.0,
                     upper: 0.0,
                     util: 0.0,
@@ -548,10 +548,10 @@ where
                     n_q: 0,
                 });
             }
-            let n_children = self.vnodes.len() as u32 - first_child;
+            let n_children = crate::cast::id32(self.vnodes.len()) - first_child;
             self.qnodes.push(QNode {
-                parent: v as u32,
-                action: a as u32,
+                parent: crate::cast::id32(v),
+                action: crate::cast::id32(a),
                 reward,
                 lower: 0.0,
                 upper: 0.0,
@@ -610,7 +610,7 @@ where
                 self.vnodes[v].len
             )));
         }
-        self.vnodes[v].start = start as u32;
+        self.vnodes[v].start = crate::cast::id32(start);
         Ok(())
     }
 
@@ -651,7 +651,7 @@ where
                 break;
             }
         }
-        Ok(cur as u32)
+        Ok(crate::cast::id32(cur))
     }
 
     fn update_vnode(&mut self, v: usize) {
@@ -740,7 +740,7 @@ where
                     close_gap(s);
                 }
             }
-            self.backup(cur as u32);
+            self.backup(crate::cast::id32(cur));
             if parent == NONE {
                 break;
             }

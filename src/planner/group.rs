@@ -43,27 +43,28 @@ impl<O: Copy + Eq + Hash> Grouper<O> {
         {
             self.distinct.push(k0);
             self.starts.clear();
-            self.starts.extend_from_slice(&[0, keys.len() as u32]);
+            self.starts
+                .extend_from_slice(&[0, crate::cast::id32(keys.len())]);
             self.order.clear();
-            self.order.extend(0..keys.len() as u32);
+            self.order.extend(0..crate::cast::id32(keys.len()));
             return;
         }
         for &k in keys {
             let g = if self.distinct.len() <= LINEAR_LIMIT {
                 match self.distinct.iter().position(|d| *d == k) {
-                    Some(g) => g as u32,
+                    Some(g) => crate::cast::id32(g),
                     None => {
                         self.distinct.push(k);
                         if self.distinct.len() > LINEAR_LIMIT {
                             for (i, d) in self.distinct.iter().enumerate() {
-                                self.map.insert(*d, i as u32);
+                                self.map.insert(*d, crate::cast::id32(i));
                             }
                         }
-                        (self.distinct.len() - 1) as u32
+                        crate::cast::id32(self.distinct.len() - 1)
                     }
                 }
             } else {
-                let next = self.distinct.len() as u32;
+                let next = crate::cast::id32(self.distinct.len());
                 let g = *self.map.entry(k).or_insert(next);
                 if g == next {
                     self.distinct.push(k);
@@ -86,7 +87,7 @@ impl<O: Copy + Eq + Hash> Grouper<O> {
         // Fill using `starts[g]` as a cursor, then restore.
         for (i, &g) in self.group_of.iter().enumerate() {
             let c = &mut self.starts[g as usize];
-            self.order[*c as usize] = i as u32;
+            self.order[*c as usize] = crate::cast::id32(i);
             *c += 1;
         }
         for g in (1..=n).rev() {

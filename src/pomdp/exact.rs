@@ -168,7 +168,9 @@ type Split<O> = Vec<(O, f64, Sparse)>;
 /// Unnormalised beliefs per value of an observation, in first-seen order.
 type ByObs<O> = Vec<(O, HashMap<u32, f64>)>;
 
-/// The memo key of a belief: indices and probabilities rounded to 2⁻⁴⁰.
+/// The memo key of a belief: indices and probabilities rounded to 2⁻⁴⁰ (a probability in
+/// [0, 1] times 2⁴⁰ is a non-negative integer-valued float below 2⁴¹, so the cast is exact).
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
 fn key(t: usize, b: &Sparse) -> (usize, Vec<(u32, u64)>) {
     (
         t,
@@ -190,7 +192,7 @@ fn initial_split<P: ExplicitPomdp>(model: &P) -> Result<Split<Option<P::Obs>>> {
     let mut groups: ByObs<Option<P::Obs>> = Vec::new();
     for (s, w) in init.iter().filter(|(_, w)| *w > 0.0) {
         let o = model.initial_obs(s);
-        let i = model.index_of(s)? as u32;
+        let i = crate::cast::id32(model.index_of(s)?);
         let g = match groups.iter_mut().position(|(k, _)| *k == o) {
             Some(g) => g,
             None => {
@@ -236,7 +238,7 @@ fn branches<P: ExplicitPomdp>(
             if o.terminal || p == 0.0 {
                 continue;
             }
-            let j = model.index_of(&o.next)? as u32;
+            let j = crate::cast::id32(model.index_of(&o.next)?);
             let g = match by_obs.iter().position(|(z, _)| *z == o.obs) {
                 Some(g) => g,
                 None => {
@@ -368,7 +370,7 @@ impl<'m, P: ExplicitPomdp> BeliefSolver<'m, P> {
         let mut b: Sparse = Vec::with_capacity(belief.len());
         for (s, w) in belief.states().iter().zip(belief.weights()) {
             if *w > 0.0 {
-                b.push((self.model.index_of(s)? as u32, *w));
+                b.push((crate::cast::id32(self.model.index_of(s)?), *w));
             }
         }
         b.sort_by_key(|(i, _)| *i);

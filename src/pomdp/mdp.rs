@@ -75,11 +75,11 @@ pub fn solve_mdp<P: FinitePomdp>(model: &P, tol: f64, max_iter: usize) -> Result
             for t in &buf {
                 r += t.prob * t.reward;
                 if !t.terminal && t.prob > 0.0 {
-                    succ.push((model.index_of(&t.next)? as u32, t.prob));
+                    succ.push((crate::cast::id32(model.index_of(&t.next)?), t.prob));
                 }
             }
             reward.push(r);
-            offsets.push(succ.len() as u32);
+            offsets.push(crate::cast::id32(succ.len()));
         }
     }
     let top = model.max_reward() / (1.0 - discount);
@@ -114,7 +114,7 @@ pub fn solve_mdp<P: FinitePomdp>(model: &P, tol: f64, max_iter: usize) -> Result
                 residual = d;
             }
             values[s] = best;
-            policy[s] = best_a as u32;
+            policy[s] = crate::cast::id32(best_a);
         }
         if residual <= tol {
             break;

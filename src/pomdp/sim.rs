@@ -340,6 +340,9 @@ impl Histogram {
             };
         }
         let width = (hi - lo) / bins as f64;
+        // (v − lo) / width is finite and in [0, bins] (lo and hi are the finite extremes), so
+        // the float-to-integer cast neither wraps nor loses a sign.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         for &v in values {
             let k = if width > 0.0 {
                 (((v - lo) / width) as usize).min(bins - 1)

@@ -1,7 +1,17 @@
 //! The grid: layout, dynamics parameters and rewards.
+// Coordinates convert between `usize` (map lines) and `i32` (positions, which may lie off the
+// grid): a map is at most `MAX_SIDE` cells a side, so every such cast is exact.
+#![allow(
+    clippy::cast_possible_truncation,
+    clippy::cast_possible_wrap,
+    clippy::cast_sign_loss
+)]
 
 use crate::dist::Categorical;
 use crate::error::{Error, Result};
+
+/// The longest side of a map, in cells.
+const MAX_SIDE: usize = 1 << 20;
 
 use super::types::{Action, Drift, OrientationError, Pos, Shift};
 
@@ -116,6 +126,11 @@ impl Grid {
             return Err(bad("every line of the map must have the same length".into()));
         }
         let height = rows.len();
+        if width > MAX_SIDE || height > MAX_SIDE {
+            return Err(bad(format!(
+                "the map is {width} × {height} cells; at most {MAX_SIDE} a side"
+            )));
+        }
         let mut occupied = vec![false; width * height];
         let mut influence = vec![false; width * height];
         let (mut start, mut goal) = (None, None);

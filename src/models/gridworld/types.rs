@@ -165,11 +165,13 @@ impl fmt::Display for Pos {
 impl crate::value::SiteValue for Pos {
     const TYPE_NAME: &'static str = "Pos";
     fn to_value(&self) -> crate::value::Value {
-        crate::value::Value::Pair(self.x as i64, self.y as i64)
+        crate::value::Value::Pair(i64::from(self.x), i64::from(self.y))
     }
     fn from_value(value: &crate::value::Value) -> Option<Self> {
         match value {
-            crate::value::Value::Pair(x, y) => Some(Pos::new(*x as i32, *y as i32)),
+            crate::value::Value::Pair(x, y) => {
+                Some(Pos::new(i32::try_from(*x).ok()?, i32::try_from(*y).ok()?))
+            }
             _ => None,
         }
     }

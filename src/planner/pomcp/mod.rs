@@ -197,7 +197,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
             .tree
             .actions_of(0)
             .find(|&q| self.tree.a[q].action as usize == action)?;
-        let c = self.tree.find_child(q as u32, *obs)?;
+        let c = self.tree.find_child(crate::cast::id32(q), *obs)?;
         Some(u64::from(self.tree.h[c as usize].visits))
     }
 
@@ -495,12 +495,12 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
                 continue;
             }
             if an.visits == 0 {
-                return q as u32;
+                return crate::cast::id32(q);
             }
             let ub = an.value + c * (ln_n / f64::from(an.visits)).sqrt();
             if ub > best_ub {
                 best_ub = ub;
-                best = q as u32;
+                best = crate::cast::id32(q);
             }
         }
         if best != NONE {
@@ -510,12 +510,12 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
         for q in qs {
             let an = &self.tree.a[q];
             if an.visits == 0 {
-                return q as u32;
+                return crate::cast::id32(q);
             }
             let ub = an.value + c * (ln_n / f64::from(an.visits)).sqrt();
             if ub > best_ub {
                 best_ub = ub;
-                best = q as u32;
+                best = crate::cast::id32(q);
             }
         }
         best
@@ -606,7 +606,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Planner<P> for Pomcp<P, R> {
             self.tree
                 .actions_of(0)
                 .find(|&q| self.tree.a[q].action as usize == action)
-                .and_then(|q| self.tree.find_child(q as u32, *obs))
+                .and_then(|q| self.tree.find_child(crate::cast::id32(q), *obs))
         };
         if let RootBelief::Own { .. } = self.config.belief {
             self.previous.clear();

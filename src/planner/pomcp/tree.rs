@@ -81,22 +81,22 @@ impl<O: Copy + Eq + Hash> Tree<O> {
 
     /// Gives `v` one action node per action in `actions`.
     pub fn expand(&mut self, v: u32, actions: impl Iterator<Item = usize>) {
-        let first = self.a.len() as u32;
+        let first = crate::cast::id32(self.a.len());
         self.a.extend(actions.map(|a| ANode {
-            action: a as u32,
+            action: crate::cast::id32(a),
             visits: 0,
             value: 0.0,
             first_child: NONE,
         }));
         let n = &mut self.h[v as usize];
         n.first_q = first;
-        n.n_q = self.a.len() as u32 - first;
+        n.n_q = crate::cast::id32(self.a.len()) - first;
     }
 
     /// The child of action node `q` for observation `obs`, created if new.
     #[inline]
     pub fn child(&mut self, q: u32, obs: O) -> u32 {
-        let next = self.h.len() as u32;
+        let next = crate::cast::id32(self.h.len());
         let id = *self.children.entry((q, obs)).or_insert(next);
         if id == next {
             let head = self.a[q as usize].first_child;
@@ -131,20 +131,20 @@ impl<O: Copy + Eq + Hash> Tree<O> {
             if qs.is_empty() {
                 continue;
             }
-            let first = self.spare_a.len() as u32;
+            let first = crate::cast::id32(self.spare_a.len());
             for q in qs.clone() {
                 let mut an = self.a[q].clone();
                 an.first_child = NONE;
                 self.spare_a.push(an);
             }
             self.spare_h[new as usize].first_q = first;
-            self.spare_h[new as usize].n_q = qs.len() as u32;
+            self.spare_h[new as usize].n_q = crate::cast::id32(qs.len());
             for (k, q) in qs.enumerate() {
-                let nq = first + k as u32;
+                let nq = first + crate::cast::id32(k);
                 let mut c = self.a[q].first_child;
                 while c != NONE {
                     let node = &self.h[c as usize];
-                    let id = self.spare_h.len() as u32;
+                    let id = crate::cast::id32(self.spare_h.len());
                     let mut copy = node.clone();
                     copy.first_q = NONE;
                     copy.n_q = 0;
