@@ -594,6 +594,19 @@ fn indexed_parameters_need_their_index() {
     let learner = cardespot::models::gridworld::learning::grid_learner::<f64>(&world, 0.5);
     let e = WithParams::new(learner, &truth).unwrap_err();
     assert!(e.to_string().contains("p_uc[0,0]"), "{e}");
+    // An index past the model's loops names nothing a query visits: an error, not ignored.
+    truth.params[i].site = "p_uc[0,0]".into();
+    let mut extra = truth.params[i].clone();
+    extra.site = "p_uc[9,9]".into();
+    truth.params.push(extra);
+    let e = WithParams::new(learner, &truth)
+        .unwrap()
+        .enumerate()
+        .unwrap_err();
+    assert!(
+        matches!(e, Error::SiteNotVisited { ref site, .. } if site == "p_uc[9,9]"),
+        "{e:?}"
+    );
 }
 
 #[test]

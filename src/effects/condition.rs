@@ -12,8 +12,8 @@ use crate::real::Real;
 /// model lacks, or one it never visits during a query, is an error; a value of the wrong type is
 /// an error at the site.
 ///
-/// The visited-sites bookkeeping lives in the value (atomics, reset when a query starts), so
-/// run concurrent queries on clones, not on one shared value.
+/// The visited-sites bookkeeping lives in the value (reset when a query starts), so the type is
+/// `Send` but not `Sync`: run concurrent queries on clones, not on one shared value.
 #[derive(Clone, Debug)]
 pub struct Conditioned<M> {
     model: M,

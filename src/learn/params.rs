@@ -1,5 +1,6 @@
 //! A fitted parameter set: saved to and loaded from JSON, and plugged back into a model.
 
+use std::cell::Cell;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -137,6 +138,8 @@ impl Params {
 pub struct WithParams<M> {
     model: M,
     keys: Vec<(AddrKey, SupportKind, Vec<f64>)>,
+    /// Which keys the current query has used (per value, so the type is not `Sync`).
+    used: Box<[Cell<bool>]>,
 }
 
 /// An address with `arity` index components, for a hint.
@@ -196,13 +199,15 @@ impl<M: ModelInfo> WithParams<M> {
             }
             keys.push((key, p.support, p.value.clone()));
         }
-        Ok(WithParams { model, keys })
+        let used = keys.iter().map(|_| Cell::new(false)).collect();
+        Ok(WithParams { model, keys, used })
     }
 }
 
 /// The handler [`WithParams`] installs.
 pub struct ParamValuesHandler<'a, H> {
     keys: &'a [(AddrKey, SupportKind, Vec<f64>)],
+    used: &'a [Cell<bool>],
     next: H,
 }
 
@@ -214,7 +219,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
         let Some(support) = support.filter(|_| free) else {
             return self.next.sample(msg);
         };
-        let Some((_, kind, v)) = self.keys.iter().find(|(k, _, _)| k.matches(&msg.addr)) else {
+        let Some(i) = self.keys.iter().position(|(k, _, _)| k.matches(&msg.addr)) else {
             // Not in the set: fine if something further out fixes the site (evidence, `do`),
             // an error if it would be drawn from its prior.
             self.next.sample(msg)?;
@@ -225,6 +230,8 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
             }
             return Ok(());
         };
+        let (_, kind, v) = &self.keys[i];
+        self.used[i].set(true);
         let expected = SupportKind::from(support);
         if *kind != expected {
             return Err(Error::InvalidQuery(format!(
@@ -249,7 +256,35 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
     }
 }
 
-crate::effects::model::forward_model_info!(WithParams);
+impl<M: ModelInfo> ModelInfo for WithParams<M> {
+    fn graph(&self) -> &'static crate::effects::Graph {
+        self.model.graph()
+    }
+    fn check_names(&self) -> Result<()> {
+        self.model.check_names()
+    }
+    fn begin_query(&self) {
+        self.used.iter().for_each(|u| u.set(false));
+        self.model.begin_query();
+    }
+    /// A parameter no run of the query used (an index past the model's loops, say
+    /// `p_uc[9,9]`) is an error: it would otherwise be silently ignored.
+    fn end_query(&self) -> Result<()> {
+        self.model.end_query()?;
+        match self.used.iter().position(|u| !u.get()) {
+            None => Ok(()),
+            Some(i) => {
+                let graph = self.graph();
+                Err(Error::SiteNotVisited {
+                    handler: "with_params",
+                    site: self.keys[i].0.to_string(),
+                    model: graph.model,
+                    visited: graph.site_names().collect::<Vec<_>>().join(", "),
+                })
+            }
+        }
+    }
+}
 
 impl<R: Real, M: Model<R>> Model<R> for WithParams<M> {
     type Output = M::Output;
@@ -257,6 +292,7 @@ impl<R: Real, M: Model<R>> Model<R> for WithParams<M> {
     fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
         let mut h = ParamValuesHandler {
             keys: &self.keys,
+            used: &self.used,
             next: handler,
         };
         self.model.run(&mut h)
