@@ -682,3 +682,45 @@ fn shapes_too_large_to_score_in_f64_are_refused() {
     let g = Gamma::new(MAX_SHAPE, 1.0).unwrap();
     assert!((g.log_prob(&MAX_SHAPE) - (-12.431863998183234)).abs() < 1e-4);
 }
+
+/// An "upper bound" far below every value of Tiger: a user's mistake.
+struct TooLow;
+
+impl cardespot::planner::UpperBound<Tiger> for TooLow {
+    fn value(
+        &mut self,
+        _model: &Tiger,
+        states: &[cardespot::models::tiger::TigerState],
+        _ids: &[u32],
+        ctx: &cardespot::planner::BoundCtx<'_>,
+    ) -> Result<f64> {
+        Ok(-1000.0 * ctx.weight * states.len() as f64)
+    }
+}
+
+#[test]
+fn an_upper_bound_below_the_lower_bound_is_reported() {
+    use cardespot::planner::{DefaultPolicyLowerBound, RandomPolicy, TrivialUpperBound};
+    use cardespot::pomdp::{ParticleBelief, Pomdp};
+    // Before: the bound was silently raised to the lower bound and the search ran 0 trials.
+    let tiger = Tiger::default();
+    let belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();
+    let cfg = DespotConfig {
+        budget: Budget::Trials(50),
+        ..DespotConfig::default()
+    };
+    let mut bad = Despot::new(cfg, DefaultPolicyLowerBound::new(RandomPolicy), TooLow).unwrap();
+    let stats = bad.search(&tiger, &belief, 1).unwrap();
+    assert!(stats.bounds_crossed >= 1, "{stats:?}");
+    assert_eq!(stats.trials, 0);
+    // A valid upper bound never crosses here.
+    let mut good = Despot::new(
+        cfg,
+        DefaultPolicyLowerBound::new(RandomPolicy),
+        TrivialUpperBound,
+    )
+    .unwrap();
+    let stats = good.search(&tiger, &belief, 1).unwrap();
+    assert_eq!(stats.bounds_crossed, 0, "{stats:?}");
+    assert!(stats.trials > 0);
+}

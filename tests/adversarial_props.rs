@@ -91,3 +91,137 @@ proptest! {
         )?;
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Planner settings: refused by validation, or a search that returns a legal action.
+
+mod planners {
+    use std::time::Duration;
+
+    use cardespot::models::tiger::Tiger;
+    use cardespot::planner::{
+        Budget, DefaultPolicyLowerBound, Despot, DespotConfig, Exploration, MAX_DEPTH, Pomcp,
+        PomcpConfig, RandomPolicy, RootBelief, TrivialUpperBound,
+    };
+    use cardespot::pomdp::{ParticleBelief, Planner, Pomdp};
+    use cardespot::{Error, Result};
+    use proptest::prelude::*;
+
+    fn size() -> impl Strategy<Value = usize> {
+        prop_oneof![
+            Just(0usize),
+            Just(1),
+            Just(2),
+            Just(7),
+            Just(500),
+            Just(1_000_000),
+            Just(MAX_DEPTH + 1),
+            Just(u32::MAX as usize + 1),
+            Just(usize::MAX),
+        ]
+    }
+
+    fn real() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -2.0f64..2.0,
+            Just(0.0),
+            Just(1.0),
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(-1.0),
+            Just(1e300),
+        ]
+    }
+
+    fn budget() -> impl Strategy<Value = Budget> {
+        prop_oneof![
+            (0u64..40).prop_map(Budget::Trials),
+            Just(Budget::Trials(u64::MAX)),
+            Just(Budget::Time(Duration::ZERO)),
+            Just(Budget::Time(Duration::from_millis(2))),
+            Just(Budget::Time(Duration::from_secs(3600))),
+            Just(Budget::Time(Duration::MAX)),
+        ]
+    }
+
+    /// Long budgets that pass validation are replaced by a short one for the run itself.
+    fn runnable(b: Budget) -> Budget {
+        match b {
+            Budget::Trials(n) => Budget::Trials(n.min(40)),
+            Budget::Time(_) => Budget::Time(Duration::from_millis(2)),
+        }
+    }
+
+    fn outcome(made: Result<impl Planner<Tiger>>) -> std::result::Result<(), TestCaseError> {
+        match made {
+            Err(Error::InvalidConfig { .. }) => Ok(()),
+            Err(e) => Err(TestCaseError::fail(format!("unexpected error {e:?}"))),
+            Ok(mut planner) => {
+                let tiger = Tiger::default();
+                let belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();
+                planner.reset();
+                match planner.plan(&tiger, &belief, 3) {
+                    Ok(info) => {
+                        prop_assert!(info.action < tiger.num_actions());
+                        Ok(())
+                    }
+                    // A setting that passed validation may still meet the model's own limits,
+                    // but only as a typed error.
+                    Err(e) => {
+                        prop_assert!(!e.to_string().is_empty());
+                        Ok(())
+                    }
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+        #[test]
+        fn despot_settings(k in size(), d in size(), lambda in real(), xi in real(),
+                           eps in real(), b in budget(), cap in prop::option::of(0u64..5)) {
+            let cfg = DespotConfig {
+                scenarios: k,
+                depth: d,
+                lambda,
+                xi,
+                epsilon0: eps,
+                budget: b,
+                max_trials: cap,
+                ..DespotConfig::default()
+            };
+            let made = cfg.validate().and_then(|()| {
+                Despot::new(
+                    DespotConfig { budget: runnable(b), ..cfg },
+                    DefaultPolicyLowerBound::new(RandomPolicy),
+                    TrivialUpperBound,
+                )
+            });
+            outcome(made)?;
+        }
+
+        #[test]
+        fn pomcp_settings(d in size(), c in real(), b in budget(), n in size(), tries in size(),
+                          own in any::<bool>(), reuse in any::<bool>(),
+                          cap in prop::option::of(0u64..5)) {
+            let cfg = PomcpConfig {
+                budget: b,
+                max_simulations: cap,
+                depth: d,
+                exploration: if c.is_nan() { Exploration::FromRewardRange } else { Exploration::Fixed(c) },
+                reuse_tree: reuse,
+                belief: if own {
+                    RootBelief::Own { particles: n, tries_per_particle: tries }
+                } else {
+                    RootBelief::Given
+                },
+            };
+            let made = cfg.validate().and_then(|()| {
+                Pomcp::<Tiger>::new(PomcpConfig { budget: runnable(b), ..cfg })
+            });
+            outcome(made)?;
+        }
+    }
+}

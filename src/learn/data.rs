@@ -154,7 +154,7 @@ impl Grouped {
     /// Groups from explicit (record, count) pairs.
     ///
     /// # Errors
-    /// [`Error::InvalidQuery`](crate::Error::InvalidQuery) when the counts sum past
+    /// [`Error::InvalidQuery`] when the counts sum past
     /// `u64::MAX` records.
     pub fn from_counts(groups: Vec<(Assignment, u64)>) -> crate::Result<Self> {
         let mut total = 0u64;

@@ -76,6 +76,12 @@ pub struct SearchStats {
     pub root_default: f64,
     /// The lower bound of the chosen action's node (or l₀ when the default is used).
     pub action_lower: f64,
+    /// Belief nodes whose upper bound came out below their default-policy lower bound (before
+    /// the regularisation λ), and was raised to it as the C++ code does. A few are normal with
+    /// sampled scenarios (a lucky rollout can beat an expected bound); at the root, or in most
+    /// nodes, they say the upper bound is not one, and the search is then only the default
+    /// policy.
+    pub bounds_crossed: usize,
 }
 
 /// A read-only view of one node, for inspection and tests.
@@ -146,6 +152,8 @@ pub struct Despot<P: Pomdp, L, U> {
     seed: u64,
     deadline: Option<Instant>,
     last: Option<SearchStats>,
+    /// Nodes of this search whose bounds crossed (see [`SearchStats::bounds_crossed`]).
+    crossed: usize,
 }
 
 impl<P, L, U> Despot<P, L, U>
@@ -182,6 +190,7 @@ where
             seed: 0,
             deadline: None,
             last: None,
+            crossed: 0,
         })
     }
 
@@ -294,6 +303,7 @@ where
         };
         self.vnodes.clear();
         self.qnodes.clear();
+        self.crossed = 0;
         self.states.clear();
         self.ids.clear();
         // The scenario streams, built once (the C++ code's K × D `RandomStreams`).
@@ -376,6 +386,7 @@ where
             root_upper: root.upper,
             root_default: root.default_value,
             action_lower,
+            bounds_crossed: self.crossed,
         };
         self.last = Some(stats);
         Ok(stats)
@@ -481,6 +492,10 @@ where
         node.lower = node.default_value;
         node.util = disc * ub;
         node.upper = disc * ub - lambda;
+        let tolerance = 1e-9 * (1.0 + node.default_value.abs());
+        if node.util < node.default_value - tolerance {
+            self.crossed += 1;
+        }
         if node.upper < node.lower || depth + 1 >= self.config.depth {
             node.upper = node.lower;
         }

@@ -79,6 +79,12 @@ impl Default for PomcpConfig {
     }
 }
 
+/// The most particles an own POMCP belief may keep (10⁷).
+pub const MAX_OWN_PARTICLES: usize = 10_000_000;
+
+/// The most model steps one reinvigoration may take, particles × tries per particle (10⁹).
+pub const MAX_REINVIGORATION_STEPS: usize = 1_000_000_000;
+
 fn bad(param: &'static str, reason: String) -> Error {
     Error::InvalidConfig { param, reason }
 }
@@ -122,6 +128,25 @@ impl PomcpConfig {
                 return Err(bad(
                     "belief",
                     "reinvigoration needs at least 1 try per particle".into(),
+                ));
+            }
+            if particles > MAX_OWN_PARTICLES {
+                return Err(bad(
+                    "belief",
+                    format!(
+                        "an own belief of {particles} particles exceeds the limit of \
+                         {MAX_OWN_PARTICLES}"
+                    ),
+                ));
+            }
+            if particles.saturating_mul(tries_per_particle) > MAX_REINVIGORATION_STEPS {
+                return Err(bad(
+                    "belief",
+                    format!(
+                        "{particles} particles × {tries_per_particle} tries could take more \
+                         than {MAX_REINVIGORATION_STEPS} model steps to reinvigorate one belief \
+                         (each search would stall on an unlikely observation): lower either"
+                    ),
                 ));
             }
         }

@@ -39,7 +39,9 @@ use crate::planner::config::Budget;
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp, check_action, legal_actions_into};
 use crate::rng::{SiteRng, stream};
 
-pub use config::{Exploration, PomcpConfig, RootBelief};
+pub use config::{
+    Exploration, MAX_OWN_PARTICLES, MAX_REINVIGORATION_STEPS, PomcpConfig, RootBelief,
+};
 use tree::{NONE, Tree};
 
 /// Key of the per-simulation streams.
