@@ -724,3 +724,20 @@ fn an_upper_bound_below_the_lower_bound_is_reported() {
     assert_eq!(stats.bounds_crossed, 0, "{stats:?}");
     assert!(stats.trials > 0);
 }
+
+#[test]
+fn a_last_step_that_makes_the_data_impossible_is_divergence() {
+    // Found by tests/adversarial_props.rs: with one huge step the fit returned p = 0 exactly,
+    // under which the data's heads are impossible, as an Ok result.
+    let e = fit_error(MapConfig {
+        adam: AdamConfig {
+            lr: 1e6,
+            beta1: 0.001,
+            beta2: 0.001,
+            eps: 0.001,
+        },
+        steps: 1,
+        ..MapConfig::default()
+    });
+    assert!(matches!(e, Error::Diverged { .. }), "{e:?}");
+}

@@ -225,3 +225,88 @@ mod planners {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Learner settings: refused, or a fit whose parameters are finite and in their support.
+
+mod learner {
+    use cardespot::learn::{AdamConfig, Dataset, MapConfig, Var, fit_map};
+    use cardespot::prelude::*;
+    use proptest::prelude::*;
+
+    #[model]
+    fn coin<R: Real>() -> bool {
+        let p = sample!(Beta::with_params(R::from_f64(2.0), R::from_f64(2.0))?);
+        let x = sample!(Bernoulli::with_prob(p)?);
+        x
+    }
+
+    fn size() -> impl Strategy<Value = usize> {
+        // Mostly valid values, so that fits run, with the bad ones mixed in.
+        prop_oneof![
+            1 => Just(0usize),
+            3 => Just(1),
+            3 => Just(3),
+            3 => Just(10),
+            1 => Just(11),
+            1 => Just(100_000_001),
+            1 => Just(usize::MAX),
+        ]
+    }
+
+    fn real() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            12 => 0.001f64..0.999,
+            1 => Just(0.0),
+            1 => Just(1.0),
+            1 => Just(2.0),
+            1 => Just(-1.0),
+            1 => Just(1e6),
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+        ]
+    }
+
+    static FITS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+    #[test]
+    fn some_generated_settings_fit() {
+        map_settings();
+        assert!(
+            FITS.load(std::sync::atomic::Ordering::Relaxed) >= 10,
+            "too few valid settings"
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+        fn map_settings(steps in size(), batch in prop::option::of(size()), tol in prop::option::of(real()),
+                        lr in real(), b1 in real(), b2 in real(), eps in real(), paths in size()) {
+            let mut d = Dataset::new(&["x"]).unwrap();
+            for i in 0..10 {
+                d.push_values([i % 3 == 0]).unwrap();
+            }
+            let cfg = MapConfig {
+                adam: AdamConfig { lr, beta1: b1, beta2: b2, eps },
+                // Long fits that pass validation run 20 steps here.
+                steps: if steps > 20 && steps <= cardespot::learn::MAX_STEPS { 20 } else { steps },
+                batch,
+                rel_tol: tol,
+                max_paths: paths,
+                ..MapConfig::default()
+            };
+            match fit_map(&coin::<Var>(), &d.group(), &cfg) {
+                Ok(fit) => {
+                    FITS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let p = fit.params.get("p").unwrap()[0];
+                    prop_assert!(p > 0.0 && p < 1.0, "p = {p}");
+                    prop_assert!(fit.losses.iter().all(|l| l.is_finite()));
+                }
+                Err(Error::InvalidConfig { .. } | Error::InvalidQuery(_)
+                    | Error::Diverged { .. } | Error::TooManyExecutions { .. }) => {}
+                Err(e) => prop_assert!(false, "unexpected error {e:?}"),
+            }
+        }
+    }
+}

@@ -351,12 +351,16 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
         ProgressBar::hidden()
     };
 
-    for step in 0..cfg.steps {
+    // Steps 0..steps update the parameters; one more pass (`last`) only scores every record
+    // at the final parameters, so that a last step that made the data impossible is caught.
+    let mut step = 0;
+    loop {
+        let last = step == cfg.steps || converged;
         tape::reset();
         state.step = step as u64;
         state.prior = Var::constant(0.0);
         // The records of this step and the factor on each.
-        let scale = match cfg.batch {
+        let scale = match cfg.batch.filter(|_| !last) {
             None => {
                 for (c, g) in counts.iter_mut().zip(data.groups()) {
                     *c = g.1;
@@ -398,9 +402,14 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
             }
         }
         let loss = -(total + state.prior) / n_total as f64;
-        losses.push(loss.value());
+        if !last {
+            losses.push(loss.value());
+        }
         if !loss.value().is_finite() {
             return Err(diverged(&state, "the loss", loss.value()));
+        }
+        if last {
+            break;
         }
         tape::gradient_into(loss, &mut adjoint);
         theta.clear();
@@ -454,9 +463,9 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
             let prev = losses[losses.len() - 2];
             if ((loss.value() - prev) / prev.abs().max(1e-300)).abs() < tol {
                 converged = true;
-                break;
             }
         }
+        step += 1;
     }
     bar.finish_and_clear();
 
@@ -485,16 +494,20 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
     })
 }
 
+/// A coordinate of a constrained value on the (excluded) edge of its support, if any.
+fn edge_value(support: Support, value: &[f64]) -> Option<f64> {
+    value.iter().copied().find(|&x| match support {
+        Support::Interval { low, high } => x <= low || x >= high,
+        Support::Positive | Support::Simplex(_) => x <= 0.0,
+        Support::Real | Support::Vector(_) => false,
+    })
+}
+
 /// The fit made a record impossible at `step`: names the parameter on the edge of its support.
 fn edge_of_support(state: &State, step: usize, record: &str) -> Error {
     let on_edge = |e: &Entry| {
         let v = constrain::<f64>(e.support, &e.theta);
-        let edge = v.iter().copied().find(|&x| match e.support {
-            Support::Interval { low, high } => x <= low || x >= high,
-            Support::Positive | Support::Simplex(_) => x <= 0.0,
-            Support::Real | Support::Vector(_) => false,
-        });
-        edge.map(|x| (format!("{}{}", e.site.name, e.index), x))
+        edge_value(e.support, &v).map(|x| (format!("{}{}", e.site.name, e.index), x))
     };
     let (what, value) = state.entries.iter().find_map(on_edge).map_or_else(
         || {
