@@ -310,3 +310,80 @@ mod learner {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Queries: evidence of any value gives a typed error, or answers that agree with the closed
+// form (exact) and are finite and normalised (importance sampling).
+
+mod queries {
+    use cardespot::infer::{ImportanceOptions, importance_with};
+    use cardespot::prelude::*;
+    use proptest::prelude::*;
+
+    /// Rain with probability 0.3; a rain gauge reads N(rain ? 1 : 0, σ).
+    #[model]
+    fn gauge(reading: f64, sigma: f64) -> bool {
+        let rain = sample!(Bernoulli::new(0.3)?);
+        let level = if rain { 1.0 } else { 0.0 };
+        observe!("r" => Normal::new(level, sigma)?, reading);
+        rain
+    }
+
+    fn real() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            6 => -3.0f64..4.0,
+            1 => Just(0.0),
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+            1 => Just(f64::NEG_INFINITY),
+            1 => Just(1e300),
+            1 => Just(1e-300),
+            1 => Just(-1.0),
+        ]
+    }
+
+    fn typed(e: &Error) -> bool {
+        matches!(
+            e,
+            Error::InvalidParameter { .. }
+                | Error::ZeroEvidence { .. }
+                | Error::UnboundedDensity { .. }
+                | Error::InvalidQuery(_)
+                | Error::MemoryLimit { .. }
+                | Error::TooManySites { .. }
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+        #[test]
+        fn evidence_of_any_value(reading in real(), sigma in real(), particles in 0usize..300,
+                                 max_sites in 0usize..4, seed in any::<u64>()) {
+            let model = gauge(reading, sigma);
+            match model.enumerate() {
+                Ok(q) => {
+                    // Closed form: P(rain | r) = 0.3 N(r; 1, σ) / (0.3 N(r; 1, σ) + 0.7 N(r; 0, σ)).
+                    let l1 = -((reading - 1.0) / sigma).powi(2) / 2.0;
+                    let l0 = -(reading / sigma).powi(2) / 2.0;
+                    let m = l1.max(l0);
+                    let (a, b) = (0.3 * (l1 - m).exp(), 0.7 * (l0 - m).exp());
+                    let want = a / (a + b);
+                    let got = q.probability(|r| *r);
+                    prop_assert!((got - want).abs() < 1e-9, "exact {got} vs closed form {want}");
+                }
+                Err(e) => prop_assert!(typed(&e), "enumerate: {e:?}"),
+            }
+            let opts = ImportanceOptions { particles, seed, max_sites, ..ImportanceOptions::default() };
+            match importance_with(&model, opts) {
+                Ok(q) => {
+                    let p = q.probability(|r| *r);
+                    prop_assert!((0.0..=1.0).contains(&p.mean), "{p:?}");
+                    prop_assert!(p.std_error.is_finite() && p.std_error >= 0.0, "{p:?}");
+                    prop_assert!(q.log_evidence().is_finite() && q.ess() >= 1.0 - 1e-9);
+                }
+                Err(e) => prop_assert!(typed(&e), "importance: {e:?}"),
+            }
+        }
+    }
+}
