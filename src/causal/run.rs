@@ -14,6 +14,8 @@ use smallvec::SmallVec;
 
 use crate::causal::problem::{CausalStep, Sites};
 use crate::dist::Distribution;
+use crate::effects::DEFAULT_MAX_SITES;
+use crate::effects::base::{count_site, score_given};
 use crate::effects::{Addr, BlockHandler, Graph, Handler, Hide, Model, ModelInfo, Msg, SiteInfo};
 use crate::error::{Error, Result};
 use crate::infer::counterfactual::{Abduct, Predict};
@@ -324,6 +326,8 @@ pub(crate) struct StepSampler<'a, A, Z, G> {
     rng: G,
     /// Σ log-prob of the evidence of this run.
     ll: f64,
+    /// Sites visited in this run (capped as in every base runner).
+    sites: usize,
 }
 
 impl<A, Z, G> Handler<f64> for StepSampler<'_, A, Z, G>
@@ -348,17 +352,14 @@ impl<A, Z, G: rand::Rng> StepSampler<'_, A, Z, G> {
     /// Scores evidence, or draws a value unless one is set.
     #[inline(always)]
     fn draw<D: Distribution<f64>>(&mut self, msg: &mut Msg<'_, D, f64>) -> Result<()> {
-        if msg.observed
-            && let Some(v) = &msg.value
-        {
-            let lp = msg.dist.log_prob(v);
-            msg.log_prob = lp;
-            self.ll += lp;
-            if lp == f64::NEG_INFINITY {
-                return Err(Error::Pruned);
-            }
+        count_site(&mut self.sites, DEFAULT_MAX_SITES)?;
+        if msg.observed && msg.value.is_some() {
+            // The base runners' scoring: zero probability prunes, +∞ or NaN is an error.
+            let mut zero_site = None;
+            self.ll += score_given(msg, &mut zero_site)?;
         } else if msg.value.is_none() && msg.intervention.is_none() {
             msg.value = Some(msg.dist.sample(&mut self.rng));
+            msg.prior_draw = true;
         }
         Ok(())
     }
@@ -495,6 +496,7 @@ pub(crate) fn sample_step<P: CausalStep, G: rand::Rng>(
         cap: Captured::new(sites, mode, obs_given),
         rng,
         ll: 0.0,
+        sites: 0,
     };
     let next = model.run(&mut h)?;
     Ok((finish(problem, s, next, &h.cap)?, h.ll))
@@ -519,6 +521,7 @@ pub(crate) fn sample_twin<P: CausalStep, G: rand::Rng>(
             cap: Captured::<P::Action, P::Obs>::new(sites, ActionMode::Condition(intent), None),
             rng: &mut rng,
             ll: 0.0,
+            sites: 0,
         };
         let mut abduct = Abduct {
             exogenous: &sites.exogenous,
@@ -533,6 +536,7 @@ pub(crate) fn sample_twin<P: CausalStep, G: rand::Rng>(
         cap: Captured::new(sites, ActionMode::Set(action), obs_given),
         rng: &mut rng,
         ll: 0.0,
+        sites: 0,
     };
     let mut predict = Predict {
         values: &values,

@@ -74,7 +74,8 @@ fn check_len<T: Category>(param: &str, len: usize) -> Result<()> {
 }
 
 /// Checks that `probs` (as `f64`) is a probability vector.
-fn check_probs<T: Category>(probs: impl Iterator<Item = f64>, len: usize) -> Result<()> {
+/// Checks the probabilities and returns their sum (within the tolerance of 1).
+fn check_probs<T: Category>(probs: impl Iterator<Item = f64>, len: usize) -> Result<f64> {
     check_len::<T>("probs", len)?;
     let mut sum = 0.0;
     for (i, p) in probs.enumerate() {
@@ -90,7 +91,7 @@ fn check_probs<T: Category>(probs: impl Iterator<Item = f64>, len: usize) -> Res
             ),
         ));
     }
-    Ok(())
+    Ok(sum)
 }
 
 impl<T: Category> Categorical<T, f64> {
@@ -206,14 +207,15 @@ impl<T: Category, R: Real> Categorical<T, R> {
     ///
     /// As for [`Categorical::new`].
     pub fn with_probs(probs: &[R]) -> Result<Self> {
-        check_probs::<T>(probs.iter().map(|p| p.to_f64()), probs.len())?;
+        let sum = check_probs::<T>(probs.iter().map(|p| p.to_f64()), probs.len())?;
         let mut probs = SmallVec::from_slice(probs);
         // Within the tolerance but visibly off 1 (more than rounding): renormalise, so that
-        // the probabilities the distribution reports, scores and samples by sum to 1.
-        let sum = probs.iter().fold(R::zero(), |acc, &p| acc + p);
-        if (sum.to_f64() - 1.0).abs() > 1e-12 {
+        // the probabilities the distribution reports, scores and samples by sum to 1. The
+        // division is in `R`, so a learner's gradient sees it.
+        if (sum - 1.0).abs() > 1e-12 {
+            let total = probs.iter().fold(R::zero(), |acc, &p| acc + p);
             for p in &mut probs {
-                *p = *p / sum;
+                *p = *p / total;
             }
         }
         Ok(Self::from_checked(probs))

@@ -36,6 +36,17 @@ pub struct Sampler<G, R: Real = f64> {
 /// a guard against a loop of sites that never ends.
 pub const DEFAULT_MAX_SITES: usize = 1_000_000;
 
+/// Counts one site visit of the current execution against `max`:
+/// [`Error::TooManySites`] past it. Every base runner calls it first.
+#[inline(always)]
+pub(crate) fn count_site(sites: &mut usize, max: usize) -> Result<()> {
+    *sites += 1;
+    if *sites > max {
+        return Err(too_many_sites(max));
+    }
+    Ok(())
+}
+
 #[cold]
 #[inline(never)]
 fn too_many_sites(limit: usize) -> Error {
@@ -69,10 +80,7 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
 impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        self.sites += 1;
-        if self.sites > self.max_sites {
-            return Err(too_many_sites(self.max_sites));
-        }
+        count_site(&mut self.sites, self.max_sites)?;
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());
@@ -111,7 +119,7 @@ impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
 /// Scores a value given to a site (evidence, or imposed by a handler): its scaled log-prob, or
 /// [`Error::Pruned`] at probability zero, remembering the site when it was evidence.
 #[inline]
-fn score_given<D: Distribution<R>, R: Real>(
+pub(crate) fn score_given<D: Distribution<R>, R: Real>(
     msg: &mut Msg<'_, D, R>,
     zero_site: &mut Option<&'static SiteInfo>,
 ) -> Result<R> {
@@ -209,10 +217,7 @@ impl<R: Real> Enumerator<R> {
 impl<R: Real> Handler<R> for Enumerator<R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        self.sites += 1;
-        if self.sites > self.max_sites {
-            return Err(too_many_sites(self.max_sites));
-        }
+        count_site(&mut self.sites, self.max_sites)?;
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());

@@ -48,7 +48,7 @@
 
 pub(crate) mod addr;
 mod assignment;
-mod base;
+pub(crate) mod base;
 mod block;
 mod condition;
 mod handler;

@@ -214,9 +214,10 @@ pub struct ParamValuesHandler<'a, H> {
 impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
     #[inline]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        let support = msg.dist.support();
-        let free = !msg.blocked && msg.intervention.is_none();
-        let Some(support) = support.filter(|_| free) else {
+        if msg.blocked || msg.intervention.is_some() {
+            return self.next.sample(msg);
+        }
+        let Some(support) = msg.dist.support() else {
             return self.next.sample(msg);
         };
         let Some(i) = self.keys.iter().position(|(k, _, _)| k.matches(&msg.addr)) else {

@@ -19,6 +19,21 @@ impl Budget {
     /// rather than a plan, and a deadline past it could overflow the clock.
     pub const MAX_TIME: Duration = Duration::from_secs(24 * 60 * 60);
 
+    /// Whether a search that has run `done` iterations in `elapsed` may start another: below
+    /// the trial count, or — the C++ rule for time budgets — when the next iteration, at the
+    /// mean time so far, still fits (the first one always runs).
+    #[inline]
+    pub(crate) fn allows_another(&self, done: u64, elapsed: Duration) -> bool {
+        match *self {
+            Budget::Trials(n) => done < n,
+            Budget::Time(_) if done == 0 => true,
+            Budget::Time(budget) => {
+                let projected = elapsed.as_secs_f64() * (done + 1) as f64 / done as f64;
+                projected < budget.as_secs_f64()
+            }
+        }
+    }
+
     /// Checks the budget; `what` names one search iteration ("trial", "simulation").
     pub(crate) fn validate(&self, what: &str) -> Result<()> {
         match *self {

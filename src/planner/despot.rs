@@ -344,22 +344,8 @@ where
             if root.upper - root.lower <= self.config.epsilon0 || trials >= cap {
                 break;
             }
-            match self.config.budget {
-                Budget::Trials(n) => {
-                    if trials >= n {
-                        break;
-                    }
-                }
-                Budget::Time(budget) => {
-                    // The C++ rule: stop when the next trial, at the mean trial time so far,
-                    // would not fit; the first trial always runs.
-                    if trials > 0 {
-                        let used = t0.elapsed().as_secs_f64();
-                        if used * (trials + 1) as f64 / trials as f64 >= budget.as_secs_f64() {
-                            break;
-                        }
-                    }
-                }
+            if !self.config.budget.allows_another(trials, t0.elapsed()) {
+                break;
             }
             let leaf = self.trial(model)?;
             max_trial_depth = max_trial_depth.max(self.vnodes[leaf as usize].depth as usize);

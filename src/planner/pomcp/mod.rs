@@ -35,7 +35,6 @@ use rand::RngExt;
 
 use crate::error::{Error, Result};
 use crate::planner::bounds::{LazyRng, ModelPolicy, RolloutPolicy, checked_step};
-use crate::planner::config::Budget;
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp, check_action, legal_actions_into};
 use crate::rng::{SiteRng, stream};
 
@@ -285,22 +284,8 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
             if sims >= cap {
                 break;
             }
-            match self.config.budget {
-                Budget::Trials(n) => {
-                    if sims >= n {
-                        break;
-                    }
-                }
-                Budget::Time(budget) => {
-                    // As DESPOT: stop when the next simulation, at the mean time so far,
-                    // would not fit; the first one always runs.
-                    if sims > 0 {
-                        let used = t0.elapsed().as_secs_f64();
-                        if used * (sims + 1) as f64 / sims as f64 >= budget.as_secs_f64() {
-                            break;
-                        }
-                    }
-                }
+            if !self.config.budget.allows_another(sims, t0.elapsed()) {
+                break;
             }
             let mut rng = stream(seed, SIMULATION, sims);
             let s = self.draw_root(belief, &mut rng);
@@ -483,34 +468,38 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
     fn select(&self, model: &P, v: u32, s: &P::State, at_root: bool, c: f64) -> u32 {
         let ln_n = f64::from(self.tree.h[v as usize].visits + 1).ln();
         let qs = self.tree.actions_of(v);
-        let mut best = NONE;
-        let mut best_ub = f64::NEG_INFINITY;
-        for q in qs.clone() {
-            let an = &self.tree.a[q];
-            let a = an.action as usize;
-            let legal = if at_root {
+        let legal = |a: usize| {
+            if at_root {
                 self.root_legal[a]
             } else {
                 model.legal(s, a)
-            };
-            if !legal {
-                continue;
             }
-            if an.visits == 0 {
-                return crate::cast::id32(q);
-            }
-            let ub = an.value + c * (ln_n / f64::from(an.visits)).sqrt();
-            if ub > best_ub {
-                best_ub = ub;
-                best = crate::cast::id32(q);
-            }
-        }
+        };
+        let best = self.ucb(qs.clone(), ln_n, c, legal);
         if best != NONE {
             return best;
         }
         // No legal action in `s`: the model's rule is empty here, so every action is.
+        self.ucb(qs, ln_n, c, |_| true)
+    }
+
+    /// The action node among `qs` whose action `allowed` admits with the largest UCB1 score
+    /// (an untried one at once); `NONE` if `allowed` admits none.
+    #[inline]
+    fn ucb(
+        &self,
+        qs: std::ops::Range<usize>,
+        ln_n: f64,
+        c: f64,
+        allowed: impl Fn(usize) -> bool,
+    ) -> u32 {
+        let mut best = NONE;
+        let mut best_ub = f64::NEG_INFINITY;
         for q in qs {
             let an = &self.tree.a[q];
+            if !allowed(an.action as usize) {
+                continue;
+            }
             if an.visits == 0 {
                 return crate::cast::id32(q);
             }
