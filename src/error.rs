@@ -164,6 +164,19 @@ pub enum Error {
         /// The site.
         site: String,
     },
+    /// The learner met a continuous site with a prior that no record observes and that the
+    /// model does not declare a parameter: fitting it would give every record one shared value.
+    #[error(
+        "site `{site}` is continuous, no record observes it, and the model does not declare it a \
+         parameter, so the learner would fit one value of it shared by every record. If it is one \
+         value for all records, declare it `param!(prior = ..)` (or `param!(init)` without a \
+         prior); if it varies from record to record, MAP learning cannot sum it out: observe it \
+         in every record, or make it discrete so that it is enumerated"
+    )]
+    UndeclaredParameter {
+        /// The site.
+        site: String,
+    },
     /// A query was given an argument it cannot use (zero particles, a missing site, …).
     #[error("invalid query: {0}")]
     InvalidQuery(String),
@@ -227,6 +240,22 @@ pub enum Error {
         depth: usize,
         /// The offending value.
         value: f64,
+    },
+    /// A node's upper bound came out below its default policy's value, and the planner was set
+    /// to refuse crossed bounds ([`CrossedBounds::Refuse`](crate::planner::CrossedBounds)).
+    #[error(
+        "at depth {depth} the upper bound ({upper}) is below the default policy's value \
+         ({lower}), so it is not an upper bound: fix the bound (it must be at least the return \
+         of any policy from every state), or set `crossed_bounds: CrossedBounds::Raise` to \
+         raise it to the lower bound as the C++ DESPOT does"
+    )]
+    CrossedBounds {
+        /// The tree depth of the node.
+        depth: usize,
+        /// The default policy's value there (discounted from the root).
+        lower: f64,
+        /// The upper bound there (discounted from the root, before the regularisation λ).
+        upper: f64,
     },
     /// An action index outside `0..num_actions()`.
     #[error(

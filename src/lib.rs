@@ -163,8 +163,10 @@ macro_rules! observe {
     };
 }
 
-/// `param!(init)` or `param!(init, support)` — a learnable parameter without a prior (a
-/// [`dist::Param`] site); only valid directly in the body of a `#[model]` function.
+/// `param!(prior = DIST)`, `param!(init)` or `param!(init, support)` — a learnable parameter:
+/// one value for every record of a data set, with a prior (drawn from it outside learning) or
+/// without one (a [`dist::Param`] site); addresses as in `sample!`
+/// (`param!("w"[i] => prior = DIST)`). Only valid directly in the body of a `#[model]` function.
 #[macro_export]
 macro_rules! param {
     ($($t:tt)*) => {

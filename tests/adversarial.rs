@@ -390,7 +390,7 @@ fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
 
 #[model]
 fn biased_coin<R: Real>() -> bool {
-    let p = sample!(Beta::with_params(R::from_f64(2.0), R::from_f64(2.0))?);
+    let p = param!(prior = Beta::with_params(R::from_f64(2.0), R::from_f64(2.0))?);
     let x = sample!(Bernoulli::with_prob(p)?);
     x
 }
@@ -723,6 +723,25 @@ fn an_upper_bound_below_the_lower_bound_is_reported() {
     let stats = good.search(&tiger, &belief, 1).unwrap();
     assert_eq!(stats.bounds_crossed, 0, "{stats:?}");
     assert!(stats.trials > 0);
+    // Asked to refuse crossed bounds, the search names the node's depth and both values.
+    let strict = DespotConfig {
+        crossed_bounds: cardespot::planner::CrossedBounds::Refuse,
+        ..cfg
+    };
+    let mut bad = Despot::new(strict, DefaultPolicyLowerBound::new(RandomPolicy), TooLow).unwrap();
+    let e = bad.search(&tiger, &belief, 1).unwrap_err();
+    assert!(
+        matches!(e, Error::CrossedBounds { depth: 0, upper, lower } if upper == -1000.0 && lower > upper),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("CrossedBounds::Raise"), "{e}");
+    let mut good = Despot::new(
+        strict,
+        DefaultPolicyLowerBound::new(RandomPolicy),
+        TrivialUpperBound,
+    )
+    .unwrap();
+    assert!(good.search(&tiger, &belief, 1).unwrap().trials > 0);
 }
 
 #[test]

@@ -1,6 +1,7 @@
-//! Random and extreme inputs to every distribution constructor: the result is an
-//! `InvalidParameter` error naming the distribution, or a distribution whose draws and
-//! log-densities are never NaN and never +∞ — whatever the parameters.
+//! Property tests over random and extreme inputs. Distribution constructors: an
+//! `InvalidParameter` error naming the distribution, or draws and log-densities that are never
+//! NaN and never +∞. Planner, learner and query settings, stacks of handler combinators and
+//! parameter files: a typed error, or an answer equal to an exact oracle.
 
 use cardespot::dist::{
     Bernoulli, Beta, Categorical, Dirichlet, Distribution, Gamma, MultivariateNormal, Normal,
@@ -236,7 +237,7 @@ mod learner {
 
     #[model]
     fn coin<R: Real>() -> bool {
-        let p = sample!(Beta::with_params(R::from_f64(2.0), R::from_f64(2.0))?);
+        let p = param!(prior = Beta::with_params(R::from_f64(2.0), R::from_f64(2.0))?);
         let x = sample!(Bernoulli::with_prob(p)?);
         x
     }
@@ -383,6 +384,399 @@ mod queries {
                     prop_assert!(q.log_evidence().is_finite() && q.ess() >= 1.0 - 1e-9);
                 }
                 Err(e) => prop_assert!(typed(&e), "importance: {e:?}"),
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Handler combinators: any stack of `intervene`, `condition`, `scale` and `block` over a small
+// chain gives a typed error, or the exact answer of a reference interpreter of the handler
+// semantics (messages pass from the innermost handler outward; a blocked site is invisible
+// to the handlers outside the block; `do` without evidence neither draws nor weights).
+
+mod combinators {
+    use cardespot::effects::Hide;
+    use cardespot::prelude::*;
+    use proptest::prelude::*;
+
+    const SITES: [&str; 3] = ["a", "b", "c"];
+
+    /// a → b → c, with a deterministic link (c is certain when b holds).
+    #[model]
+    fn chain() -> (bool, bool, bool) {
+        let a = sample!(Bernoulli::new(0.3)?);
+        let b = sample!(Bernoulli::new(if a { 0.8 } else { 0.1 })?);
+        let c = sample!(Bernoulli::new(if b { 1.0 } else { 0.25 })?);
+        (a, b, c)
+    }
+
+    fn p_true(site: usize, received: &[bool]) -> f64 {
+        match site {
+            0 => 0.3,
+            1 => {
+                if received[0] {
+                    0.8
+                } else {
+                    0.1
+                }
+            }
+            _ => {
+                if received[1] {
+                    1.0
+                } else {
+                    0.25
+                }
+            }
+        }
+    }
+
+    #[derive(Clone, Debug)]
+    enum Layer {
+        Condition(Vec<(usize, bool)>),
+        Intervene(Vec<(usize, bool)>),
+        Scale(f64),
+        Block(Vec<usize>),
+    }
+
+    fn assignment(pairs: &[(usize, bool)]) -> Assignment {
+        let mut a = Assignment::new();
+        for (s, v) in pairs {
+            a = a.with(SITES[*s], *v).unwrap();
+        }
+        a
+    }
+
+    /// What each site receives from the stack (innermost layer first).
+    #[derive(Clone, Copy, Default)]
+    struct SiteState {
+        evidence: Option<bool>,
+        intervention: Option<bool>,
+        blocked: bool,
+        scale: f64,
+    }
+
+    enum Oracle {
+        Answer {
+            dist: Vec<((bool, bool, bool), f64)>,
+            evidence: f64,
+        },
+        NotVisited,
+        /// Both: either error is right (the query stops at the first it meets).
+        NotVisitedOrZero,
+        BadScale,
+        ZeroEvidence,
+    }
+
+    /// The reference semantics, by brute force over the eight worlds.
+    fn oracle(layers: &[Layer]) -> Oracle {
+        let mut st = [SiteState {
+            scale: 1.0,
+            ..SiteState::default()
+        }; 3];
+        let mut unvisited = false;
+        for layer in layers {
+            match layer {
+                Layer::Scale(f) if !(f.is_finite() && *f > 0.0) => return Oracle::BadScale,
+                Layer::Scale(f) => st
+                    .iter_mut()
+                    .filter(|s| !s.blocked)
+                    .for_each(|s| s.scale *= f),
+                Layer::Block(sites) => sites.iter().for_each(|s| st[*s].blocked = true),
+                Layer::Condition(pairs) => {
+                    for (s, v) in pairs {
+                        if st[*s].blocked {
+                            unvisited = true;
+                        } else {
+                            st[*s].evidence = Some(*v);
+                        }
+                    }
+                }
+                Layer::Intervene(pairs) => {
+                    for (s, v) in pairs {
+                        if st[*s].blocked {
+                            unvisited = true;
+                        } else if st[*s].intervention.is_none() {
+                            st[*s].intervention = Some(*v);
+                        }
+                    }
+                }
+            }
+        }
+        let mut dist: Vec<((bool, bool, bool), f64)> = Vec::new();
+        let mut evidence = 0.0;
+        for world in 0..8u32 {
+            let drawn = [world & 1 != 0, world & 2 != 0, world & 4 != 0];
+            let mut received = [false; 3];
+            let mut w = 1.0;
+            let mut duplicate = false;
+            for i in 0..3 {
+                let s = st[i];
+                let p = p_true(i, &received);
+                let prob = |v: bool| if v { p } else { 1.0 - p };
+                let factual = match (s.evidence, s.intervention) {
+                    (None, Some(_)) => {
+                        // Cut: not drawn; count the world once (drawn[i] = false).
+                        duplicate |= drawn[i];
+                        None
+                    }
+                    (Some(v), _) => {
+                        duplicate |= drawn[i];
+                        Some(v)
+                    }
+                    (None, None) => Some(drawn[i]),
+                };
+                if let Some(v) = factual {
+                    w *= prob(v).powf(s.scale);
+                }
+                received[i] = s.intervention.or(factual).unwrap_or(false);
+            }
+            if duplicate || w == 0.0 {
+                continue;
+            }
+            evidence += w;
+            let out = (received[0], received[1], received[2]);
+            match dist.iter_mut().find(|(o, _)| *o == out) {
+                Some((_, p)) => *p += w,
+                None => dist.push((out, w)),
+            }
+        }
+        match (unvisited, evidence == 0.0) {
+            (true, true) => return Oracle::NotVisitedOrZero,
+            (true, false) => return Oracle::NotVisited,
+            (false, true) => return Oracle::ZeroEvidence,
+            (false, false) => {}
+        }
+        dist.iter_mut().for_each(|(_, p)| *p /= evidence);
+        Oracle::Answer { dist, evidence }
+    }
+
+    fn check(
+        got: cardespot::Result<cardespot::infer::Exact<(bool, bool, bool)>>,
+        layers: &[Layer],
+    ) -> std::result::Result<(), TestCaseError> {
+        match (oracle(layers), got) {
+            (Oracle::Answer { dist, evidence }, Ok(exact)) => {
+                prop_assert!(
+                    (exact.evidence() - evidence).abs() <= 1e-12 * evidence.max(1.0),
+                    "evidence {} vs {evidence} for {layers:?}",
+                    exact.evidence()
+                );
+                for (out, p) in &dist {
+                    let q = exact.probability(|o| o == out);
+                    prop_assert!(
+                        (p - q).abs() < 1e-12,
+                        "P{out:?} = {q} vs {p} for {layers:?}"
+                    );
+                }
+                let total: f64 = dist.iter().map(|(_, p)| p).sum();
+                prop_assert!((total - 1.0).abs() < 1e-12);
+            }
+            (Oracle::NotVisited | Oracle::NotVisitedOrZero, Err(Error::SiteNotVisited { .. }))
+            | (Oracle::NotVisitedOrZero, Err(Error::ZeroEvidence { .. }))
+            | (Oracle::BadScale, Err(Error::InvalidQuery(_)))
+            | (Oracle::ZeroEvidence, Err(Error::ZeroEvidence { .. })) => {}
+            (_, got) => prop_assert!(false, "{layers:?} gave {:?}", got.map(|e| e.distribution())),
+        }
+        Ok(())
+    }
+
+    fn pairs() -> impl Strategy<Value = Vec<(usize, bool)>> {
+        proptest::collection::vec((0usize..3, any::<bool>()), 0..3).prop_map(|mut v| {
+            // One value per site in one assignment.
+            v.sort_by_key(|p| p.0);
+            v.dedup_by_key(|p| p.0);
+            v
+        })
+    }
+
+    fn factor() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            4 => Just(1.0),
+            2 => 0.1f64..3.0,
+            1 => Just(0.0),
+            1 => Just(-1.0),
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+        ]
+    }
+
+    fn hidden() -> impl Strategy<Value = Vec<usize>> {
+        proptest::collection::btree_set(0usize..3, 0..3).prop_map(|s| s.into_iter().collect())
+    }
+
+    fn names(sites: &[usize]) -> Vec<&'static str> {
+        sites.iter().map(|s| SITES[*s]).collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+        #[test]
+        fn do_condition_scale_block(i1 in pairs(), c1 in pairs(), f in factor(), hide in hidden(),
+                                    c2 in pairs(), i2 in pairs()) {
+            let layers = [
+                Layer::Intervene(i1.clone()),
+                Layer::Condition(c1.clone()),
+                Layer::Scale(f),
+                Layer::Block(hide.clone()),
+                Layer::Condition(c2.clone()),
+                Layer::Intervene(i2.clone()),
+            ];
+            let model = chain()
+                .intervene(assignment(&i1))
+                .condition(assignment(&c1))
+                .scale(f)
+                .block(&names(&hide))
+                .condition(assignment(&c2))
+                .intervene(assignment(&i2));
+            check(model.enumerate(), &layers)?;
+        }
+
+        #[test]
+        fn block_condition_do_scale(hide in hidden(), c in pairs(), i in pairs(), f in factor(),
+                                    keep in hidden()) {
+            let layers = [
+                Layer::Block((0..3).filter(|s| !keep.contains(s)).collect()),
+                Layer::Block(hide.clone()),
+                Layer::Condition(c.clone()),
+                Layer::Intervene(i.clone()),
+                Layer::Scale(f),
+            ];
+            let model = chain()
+                .block_with(Hide::AllExcept(names(&keep).iter().map(|s| s.to_string()).collect()))
+                .block(&names(&hide))
+                .condition(assignment(&c))
+                .intervene(assignment(&i))
+                .scale(f);
+            check(model.enumerate(), &layers)?;
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parameter files: any set of fitted parameters gives a typed error, or a model whose answer
+// is the one the file's value implies.
+
+mod parameter_files {
+    use cardespot::learn::{FittedParam, Params, SupportKind, WithParams};
+    use cardespot::prelude::*;
+    use proptest::prelude::*;
+
+    #[model]
+    fn weighted_coin() -> bool {
+        let p = param!(prior = Beta::new(2.0, 2.0)?);
+        let x = sample!(Bernoulli::new(p)?);
+        x
+    }
+
+    fn site() -> impl Strategy<Value = String> {
+        prop_oneof![
+            6 => Just("p".to_string()),
+            1 => Just("q".to_string()),
+            1 => Just("p[0]".to_string()),
+            1 => Just("x".to_string()),
+            1 => Just("p[".to_string()),
+            1 => Just(String::new()),
+        ]
+    }
+
+    fn support() -> impl Strategy<Value = SupportKind> {
+        prop_oneof![
+            6 => Just(SupportKind::Interval { low: 0.0, high: 1.0 }),
+            1 => Just(SupportKind::Real),
+            1 => Just(SupportKind::Positive),
+            1 => Just(SupportKind::Simplex),
+            1 => Just(SupportKind::Interval { low: 0.0, high: 2.0 }),
+        ]
+    }
+
+    fn values() -> impl Strategy<Value = Vec<f64>> {
+        prop_oneof![
+            8 => (0.001f64..0.999).prop_map(|v| vec![v]),
+            1 => Just(vec![]),
+            1 => Just(vec![0.5, 0.5]),
+            1 => Just(vec![0.0]),
+            1 => Just(vec![1.0]),
+            1 => Just(vec![1.5]),
+            1 => Just(vec![-0.5]),
+            1 => Just(vec![f64::NAN]),
+            1 => Just(vec![f64::INFINITY]),
+        ]
+    }
+
+    fn entry() -> impl Strategy<Value = FittedParam> {
+        (site(), support(), values()).prop_map(|(site, support, value)| FittedParam {
+            site,
+            support,
+            value,
+        })
+    }
+
+    fn model_name() -> impl Strategy<Value = String> {
+        prop_oneof![
+            6 => Just("weighted_coin".to_string()),
+            1 => Just(String::new()),
+            1 => Just("another_model".to_string()),
+        ]
+    }
+
+    /// The value the file implies for P(x), or `None` when it must be refused.
+    fn implied(params: &Params) -> Option<f64> {
+        if !(params.model.is_empty() || params.model == "weighted_coin") {
+            return None;
+        }
+        let [only] = params.params.as_slice() else {
+            return None;
+        };
+        let ok = only.site == "p"
+            && only.support
+                == (SupportKind::Interval {
+                    low: 0.0,
+                    high: 1.0,
+                })
+            && only.value.len() == 1
+            && (0.0..=1.0).contains(&only.value[0]);
+        ok.then(|| only.value[0])
+    }
+
+    fn typed(e: &Error) -> bool {
+        matches!(
+            e,
+            Error::BadAddress { .. }
+                | Error::UnknownSite { .. }
+                | Error::InvalidQuery(_)
+                | Error::SiteNotVisited { .. }
+                | Error::WrongType { .. }
+                | Error::InvalidParameter { .. }
+                | Error::MissingParameter { .. }
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+        #[test]
+        fn any_parameter_file(model in model_name(), entries in prop_oneof![
+            3 => proptest::collection::vec(entry(), 1..2),
+            1 => proptest::collection::vec(entry(), 0..4),
+        ]) {
+            let params = Params { model, params: entries };
+            // The file round-trips, or refuses to write a non-finite value.
+            match params.to_json() {
+                Ok(text) => prop_assert_eq!(&Params::from_json(&text).unwrap(), &params),
+                Err(e) => {
+                    prop_assert!(params.params.iter().flat_map(|p| &p.value).any(|v| !v.is_finite()));
+                    prop_assert!(matches!(e, Error::InvalidQuery(_)), "{e:?}");
+                }
+            }
+            let answer = WithParams::new(weighted_coin(), &params)
+                .and_then(|m| m.enumerate())
+                .map(|exact| exact.probability(|x| *x));
+            match (implied(&params), answer) {
+                (Some(p), Ok(q)) => prop_assert!((p - q).abs() < 1e-12, "P(x) = {q}, file says {p}"),
+                (None, Err(e)) => prop_assert!(typed(&e), "untyped error {e:?}"),
+                (want, got) => prop_assert!(false, "{params:?}: want {want:?}, got {got:?}"),
             }
         }
     }

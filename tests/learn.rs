@@ -99,8 +99,8 @@ fn every_log_prob_gradient_matches_finite_differences() {
 /// Normal observations with a Normal prior on the mean and a Gamma prior on the scale.
 #[model]
 fn normal_model<R: Real>() -> R {
-    let mu = sample!(Normal::with_params(R::from_f64(1.0), R::from_f64(3.0))?);
-    let sigma = sample!(Gamma::with_params(R::from_f64(3.0), R::from_f64(2.0))?);
+    let mu = param!(prior = Normal::with_params(R::from_f64(1.0), R::from_f64(3.0))?);
+    let sigma = param!(prior = Gamma::with_params(R::from_f64(3.0), R::from_f64(2.0))?);
     let x = sample!(Normal::with_params(mu, sigma)?);
     x
 }
@@ -442,7 +442,7 @@ fn branch_param<R: Real>() -> bool {
     let g = sample!(Bernoulli::<R>::with_prob(R::from_f64(0.5))?);
     let mut out = g;
     if !g {
-        let q = sample!(Beta::with_params(R::from_f64(1.0), R::from_f64(1.0))?);
+        let q = param!(prior = Beta::with_params(R::from_f64(1.0), R::from_f64(1.0))?);
         out = sample!(Bernoulli::with_prob(q)?);
     }
     out
@@ -598,10 +598,12 @@ fn a_multivariate_normal_learns_its_mean_and_cholesky_factor() {
 /// record x ~ N(z, I), so the MAP of z is n·x̄ / (n + 1).
 #[model]
 fn mvn_latent<R: Real>(records: usize) -> Vector2<R> {
-    let z = sample!(MultivariateNormal::with_cholesky(
-        Vector2::new(R::zero(), R::zero()),
-        Matrix2::new(R::one(), R::zero(), R::zero(), R::one())
-    )?);
+    let z = param!(
+        prior = MultivariateNormal::with_cholesky(
+            Vector2::new(R::zero(), R::zero()),
+            Matrix2::new(R::one(), R::zero(), R::zero(), R::one())
+        )?
+    );
     for i in 0..records {
         let x = sample!([i] => MultivariateNormal::with_cholesky(
             z,
@@ -642,4 +644,88 @@ fn a_latent_multivariate_normal_site_gets_its_map() {
             want[i]
         );
     }
+}
+
+/// A confounded linear-Gaussian SCM as a new user writes it first: the confounder `u` varies per
+/// record but is written like a parameter.
+#[model]
+fn confounded_undeclared<R: Real>() -> R {
+    let slope = param!(0.0);
+    let u = sample!(Normal::with_params(R::zero(), R::one())?);
+    let x = sample!(Normal::with_params(u, R::one())?);
+    let y = sample!(Normal::with_params(slope * x + u, R::one())?);
+    y
+}
+
+/// The same SCM with the confounder discrete (u = ±1), so each record sums it out.
+#[model]
+fn confounded_binary<R: Real>() -> R {
+    let slope = param!(0.0);
+    let effect_of_u = param!(0.0);
+    let mean_x = param!(0.0);
+    let up = sample!(Bernoulli::<R>::with_prob(R::from_f64(0.5))?);
+    let u = if up { R::one() } else { -R::one() };
+    let x = sample!(Normal::with_params(u + mean_x, R::one())?);
+    let y = sample!(Normal::with_params(slope * x + effect_of_u * u, R::one())?);
+    y
+}
+
+/// Draws (x, y) with u = ±1, x = u + e₁, y = 0.5·x + u + e₂.
+fn confounded_records(n: usize, seed: u64) -> (Dataset, f64) {
+    use rand::RngExt;
+    let mut rng = cardespot::rng::stream(seed, 0, 0);
+    let normal = rand_distr::StandardNormal;
+    let mut d = Dataset::new(&["x", "y"]).unwrap();
+    let (mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0);
+    for _ in 0..n {
+        let u: f64 = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let x = u + rng.sample::<f64, _>(normal);
+        let y = 0.5 * x + u + rng.sample::<f64, _>(normal);
+        d.push_values([x, y]).unwrap();
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        sxy += x * y;
+    }
+    let nf = n as f64;
+    let naive = (sxy - sx * sy / nf) / (sxx - sx * sx / nf);
+    (d, naive)
+}
+
+#[test]
+fn a_per_record_continuous_confounder_is_not_fitted_as_one_shared_value() {
+    // Before: `u` became one global parameter, and the causal slope came out 1.48 (truth 0.5).
+    let (data, _) = confounded_records(200, 3);
+    let e = fit_map(
+        &confounded_undeclared::<Var>(),
+        &data.group(),
+        &MapConfig::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, Error::UndeclaredParameter { ref site } if site == "u"),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("param!(prior = ..)"), "{e}");
+}
+
+#[test]
+fn a_discrete_confounder_summed_out_per_record_recovers_the_causal_slope() {
+    // Regressing y on x gives 0.5 + 1/2 = 1.0 in the limit; the model with u summed out per
+    // record recovers the causal slope 0.5. Its standard error with 600 records is about 0.05.
+    let (data, naive) = confounded_records(600, 11);
+    assert!((naive - 1.0).abs() < 0.15, "naive slope {naive}");
+    let cfg = MapConfig {
+        adam: AdamConfig {
+            lr: 0.05,
+            ..AdamConfig::default()
+        },
+        steps: 600,
+        ..MapConfig::default()
+    };
+    let fit = fit_map(&confounded_binary::<Var>(), &data.group(), &cfg).unwrap();
+    let slope = fit.params.get("slope").unwrap()[0];
+    let effect = fit.params.get("effect_of_u").unwrap()[0];
+    assert!((slope - 0.5).abs() < 0.2, "slope {slope} (naive {naive})");
+    assert!((effect - 1.0).abs() < 0.25, "effect of u {effect}");
 }

@@ -61,7 +61,7 @@ fn parse_type_name(attr: TokenStream) -> syn::Result<Option<Ident>> {
 
 struct SiteSpec {
     name: String,
-    kind_observe: bool,
+    kind: SiteMacro,
     indexed: bool,
     arity: u8,
     deps: Deps,
@@ -82,18 +82,46 @@ struct Rewriter {
     pending_name: Option<(String, Span)>,
 }
 
-/// `Some(true)` for `observe!`, `Some(false)` for `sample!` and `param!`.
-fn site_kind(mac: &syn::Macro) -> Option<bool> {
-    let last = mac.path.segments.last()?;
-    match last.ident.to_string().as_str() {
-        "sample" | "param" => Some(false),
-        "observe" => Some(true),
-        _ => None,
+/// The three site macros.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum SiteMacro {
+    /// `sample!`: a random choice.
+    Sample,
+    /// `observe!`: a scored, given value.
+    Observe,
+    /// `param!`: a learnable parameter, one value for every record (with or without a prior).
+    Param,
+}
+
+impl SiteMacro {
+    fn of(mac: &syn::Macro) -> Option<SiteMacro> {
+        let last = mac.path.segments.last()?;
+        match last.ident.to_string().as_str() {
+            "sample" => Some(SiteMacro::Sample),
+            "observe" => Some(SiteMacro::Observe),
+            "param" => Some(SiteMacro::Param),
+            _ => None,
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            SiteMacro::Sample => "sample!",
+            SiteMacro::Observe => "observe!",
+            SiteMacro::Param => "param!",
+        }
     }
 }
 
-fn is_param(mac: &syn::Macro) -> bool {
-    mac.path.segments.last().is_some_and(|s| s.ident == "param")
+/// `prior = DIST` (the argument of `param!(prior = DIST)`): the prior's expression.
+fn prior_of(e: &Expr) -> Option<&Expr> {
+    match e {
+        Expr::Assign(a) => match &*a.left {
+            Expr::Path(p) if p.qself.is_none() && p.path.is_ident("prior") => Some(&a.right),
+            _ => None,
+        },
+        _ => None,
+    }
 }
 
 fn simple_binding(pat: &Pat) -> Option<&syn::PatIdent> {
@@ -119,33 +147,42 @@ impl Rewriter {
         d
     }
 
-    /// Replaces a `sample!`/`observe!` invocation with the call into the handler.
-    fn site_expr(&mut self, mac: &syn::Macro, observe: bool) -> Option<Expr> {
+    /// Replaces a `sample!`/`observe!`/`param!` invocation with the call into the handler.
+    fn site_expr(&mut self, mac: &syn::Macro, kind: SiteMacro) -> Option<Expr> {
         let pending = self.pending_name.take();
+        let observe = kind == SiteMacro::Observe;
         let parsed: syn::Result<SiteArgs> = if observe {
             mac.parse_body::<ObserveArgs>().map(|a| a.0)
-        } else if is_param(mac) {
+        } else if kind == SiteMacro::Param {
+            // `param!(prior = DIST)`: a parameter with a prior, drawn from it outside learning.
             // `param!(init)` / `param!(init, support)`: a site whose distribution is `Param`.
-            mac.parse_body::<ObserveArgs>()
-                .map(|a| {
-                    let mut a = a.0;
-                    let init = a.dist;
-                    let support = a.value.take();
-                    a.dist = syn::parse_quote_spanned! {init.span()=>
-                        ::cardespot::dist::Param::new(#init, #support)?
-                    };
-                    a
-                })
-                .or_else(|_| {
-                    mac.parse_body::<SampleArgs>().map(|a| {
+            match mac.parse_body::<SampleArgs>().map(|a| a.0) {
+                Ok(mut a) if prior_of(&a.dist).is_some() => {
+                    a.dist = prior_of(&a.dist).cloned().unwrap_or_else(|| a.dist.clone());
+                    Ok(a)
+                }
+                _ => mac
+                    .parse_body::<ObserveArgs>()
+                    .map(|a| {
                         let mut a = a.0;
                         let init = a.dist;
+                        let support = a.value.take();
                         a.dist = syn::parse_quote_spanned! {init.span()=>
-                            ::cardespot::dist::Param::real(#init)?
+                            ::cardespot::dist::Param::new(#init, #support)?
                         };
                         a
                     })
-                })
+                    .or_else(|_| {
+                        mac.parse_body::<SampleArgs>().map(|a| {
+                            let mut a = a.0;
+                            let init = a.dist;
+                            a.dist = syn::parse_quote_spanned! {init.span()=>
+                                ::cardespot::dist::Param::real(#init)?
+                            };
+                            a
+                        })
+                    }),
+            }
         } else {
             mac.parse_body::<SampleArgs>().map(|a| a.0)
         };
@@ -156,13 +193,7 @@ impl Rewriter {
                 return None;
             }
         };
-        let what = if observe {
-            "observe!"
-        } else if is_param(mac) {
-            "param!"
-        } else {
-            "sample!"
-        };
+        let what = kind.label();
         let span = mac.path.span();
         if self.closure_depth > 0 {
             self.errors.push(syn::Error::new(
@@ -229,7 +260,7 @@ impl Rewriter {
         let i = self.sites.len();
         self.sites.push(SiteSpec {
             name,
-            kind_observe: observe,
+            kind,
             indexed: !index_exprs.is_empty(),
             // At most three components: checked above.
             arity: u8::try_from(index_exprs.len()).unwrap_or(3),
@@ -318,7 +349,7 @@ impl Rewriter {
     fn visit_stmts(&mut self, b: &mut syn::Block) {
         for stmt in &mut b.stmts {
             if let Stmt::Macro(m) = stmt
-                && site_kind(&m.mac).is_some()
+                && SiteMacro::of(&m.mac).is_some()
             {
                 let expr = Expr::Macro(syn::ExprMacro {
                     attrs: m.attrs.clone(),
@@ -337,7 +368,7 @@ impl Rewriter {
             return;
         };
         let direct_site = match &*init.expr {
-            Expr::Macro(m) => site_kind(&m.mac).is_some(),
+            Expr::Macro(m) => SiteMacro::of(&m.mac).is_some(),
             _ => false,
         };
         let deps = self.deps_with_control(&init.expr);
@@ -379,8 +410,8 @@ impl Rewriter {
     fn visit_expr(&mut self, e: &mut Expr) {
         match e {
             Expr::Macro(m) => {
-                if let Some(observe) = site_kind(&m.mac)
-                    && let Some(new) = self.site_expr(&m.mac, observe)
+                if let Some(kind) = SiteMacro::of(&m.mac)
+                    && let Some(new) = self.site_expr(&m.mac, kind)
                 {
                     *e = new;
                 }
@@ -467,7 +498,7 @@ impl Rewriter {
                     _ => None,
                 };
                 let direct_site =
-                    matches!(&*a.right, Expr::Macro(m) if site_kind(&m.mac).is_some());
+                    matches!(&*a.right, Expr::Macro(m) if SiteMacro::of(&m.mac).is_some());
                 let mut d = self.deps_with_control(&a.right);
                 if direct_site {
                     // `x = sample!(..)`: the site is named after `x`, and `x` now holds it.
@@ -742,10 +773,10 @@ fn expand_fn(mut func: ItemFn, type_name: Option<Ident>) -> Result<TokenStream, 
 
     let site_infos = rw.sites.iter().map(|s| {
         let name = &s.name;
-        let kind = if s.kind_observe {
-            quote!(::cardespot::__private::SiteKind::Observe)
-        } else {
-            quote!(::cardespot::__private::SiteKind::Sample)
+        let kind = match s.kind {
+            SiteMacro::Observe => quote!(::cardespot::__private::SiteKind::Observe),
+            SiteMacro::Sample => quote!(::cardespot::__private::SiteKind::Sample),
+            SiteMacro::Param => quote!(::cardespot::__private::SiteKind::Param),
         };
         let indexed = s.indexed;
         let arity = s.arity;

@@ -4,13 +4,17 @@ use std::fmt;
 
 use crate::error::{Error, Result};
 
-/// Whether a site draws a value (`sample!`) or scores a given one (`observe!`).
+/// Whether a site draws a value (`sample!`), scores a given one (`observe!`) or is a learnable
+/// parameter (`param!`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SiteKind {
     /// A random choice: `sample!`.
     Sample,
     /// A scored, fixed value: `observe!`.
     Observe,
+    /// A learnable parameter, one value for every record: `param!`. Outside learning it is a
+    /// random choice from its prior (or its current value, for a [`Param`](crate::dist::Param)).
+    Param,
 }
 
 /// The static description of one site, emitted by `#[model]`.
@@ -139,6 +143,7 @@ impl Graph {
             let style = match s.kind {
                 SiteKind::Sample => "",
                 SiteKind::Observe => ", style=filled, fillcolor=gray85",
+                SiteKind::Param => ", shape=diamond",
             };
             let label = if s.indexed {
                 format!("{}[·]", s.name)

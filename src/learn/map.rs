@@ -4,12 +4,14 @@
 //!
 //! # Which sites are parameters
 //!
-//! Every site whose distribution is continuous and learnable (it reports a
-//! [`Support`]) and that no record observes is a parameter: the learner
-//! gives it a value, adds its prior's log density once per step, and optimises it in an
-//! unconstrained space ([`transform`](super::transform)). Every discrete site is per-record:
-//! observed when the record has it, summed out otherwise. A parameter's prior must not depend on
-//! a record's values.
+//! The model declares its parameters: `param!(prior = DIST)` (MAP) or `param!(init)` (maximum
+//! likelihood). The learner gives each one value for all records, adds its prior's log density
+//! once per step, and optimises it in an unconstrained space ([`transform`](super::transform)).
+//! Every other site is per-record: observed when the record has it; a discrete one the record
+//! leaves unobserved is summed out. A continuous `sample!` site that no record observes cannot be
+//! summed out, and fitting it as a parameter would silently share one value across records (a
+//! confounder that varies per record would bias every causal estimate), so it is an
+//! [`Error::UndeclaredParameter`]. A parameter's prior must not depend on a record's values.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::RngExt;
@@ -17,7 +19,9 @@ use smallvec::SmallVec;
 
 use crate::dist::{Distribution, Support};
 use crate::effects::usage::Usage;
-use crate::effects::{Addr, ConditionHandler, Enumerator, Handler, Index, Model, Msg, SiteInfo};
+use crate::effects::{
+    Addr, ConditionHandler, Enumerator, Handler, Index, Model, Msg, SiteInfo, SiteKind,
+};
 use crate::error::{Error, Result};
 use crate::learn::adam::{Adam, AdamConfig};
 use crate::learn::data::Grouped;
@@ -140,6 +144,11 @@ impl<H: Handler<Var>> Handler<Var> for ParamHandler<'_, H> {
                          records that lack it",
                         msg.addr
                     )));
+                }
+                if msg.addr.site.kind != SiteKind::Param {
+                    return Err(Error::UndeclaredParameter {
+                        site: msg.addr.to_string(),
+                    });
                 }
                 let init = msg.dist.init_flat().ok_or_else(|| {
                     Error::InvalidQuery(format!("site `{}` has no initial value", msg.addr))

@@ -12,7 +12,7 @@
 //! /// A coin with a Beta(2, 2) prior on its bias.
 //! #[model]
 //! fn coin<R: Real>() -> bool {
-//!     let p = sample!(Beta::with_params(R::from_f64(2.0), R::from_f64(2.0))?);
+//!     let p = param!(prior = Beta::with_params(R::from_f64(2.0), R::from_f64(2.0))?);
 //!     let flip = sample!(Bernoulli::with_prob(p)?);
 //!     flip
 //! }

@@ -43,6 +43,37 @@ impl From<Support> for SupportKind {
     }
 }
 
+impl SupportKind {
+    /// Why `value` is not a point of this support or of its boundary (a true parameter may be
+    /// exactly 0 or 1, or a simplex may have zero coordinates), or `None` when it is.
+    pub fn reject(&self, value: &[f64]) -> Option<String> {
+        if let Some(x) = value.iter().find(|x| !x.is_finite()) {
+            return Some(format!("{x} is not a finite number"));
+        }
+        match *self {
+            SupportKind::Real | SupportKind::Vector => None,
+            SupportKind::Positive => value
+                .iter()
+                .find(|x| **x < 0.0)
+                .map(|x| format!("{x} is negative")),
+            SupportKind::Interval { low, high } => value
+                .iter()
+                .find(|x| !(**x >= low && **x <= high))
+                .map(|x| format!("{x} is outside [{low}, {high}]")),
+            SupportKind::Simplex => {
+                let sum: f64 = value.iter().sum();
+                if let Some(x) = value.iter().find(|x| **x < 0.0) {
+                    Some(format!("coordinate {x} of a simplex is negative"))
+                } else if (sum - 1.0).abs() > 1e-6 {
+                    Some(format!("the coordinates of a simplex sum to {sum}, not 1"))
+                } else {
+                    None
+                }
+            }
+        }
+    }
+}
+
 /// One fitted parameter: its site address and its value in the support.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -163,7 +194,8 @@ impl<M: ModelInfo> WithParams<M> {
     /// [`Error::BadAddress`] for a malformed address in `params`, [`Error::UnknownSite`] for one
     /// the model lacks, [`Error::InvalidQuery`] for parameters fitted to another model (by
     /// name), a site given twice, or an address whose index does not match its site's (an
-    /// unindexed name for an indexed site, or the wrong number of components).
+    /// unindexed name for an indexed site, or the wrong number of components), or a value
+    /// outside the support the file gives it ([`SupportKind::reject`]).
     pub fn new(model: M, params: &Params) -> Result<Self> {
         let graph = model.graph();
         if !params.model.is_empty() && params.model != graph.model {
@@ -197,6 +229,13 @@ impl<M: ModelInfo> WithParams<M> {
                     p.site
                 )));
             }
+            if let Some(why) = p.support.reject(&p.value) {
+                return Err(Error::InvalidQuery(format!(
+                    "parameter `{}` = {:?} is not in its support {:?}: {why} (re-fit, or correct the \
+                     file)",
+                    p.site, p.value, p.support
+                )));
+            }
             keys.push((key, p.support, p.value.clone()));
         }
         let used = keys.iter().map(|_| Cell::new(false)).collect();
@@ -222,8 +261,13 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
         };
         let Some(i) = self.keys.iter().position(|(k, _, _)| k.matches(&msg.addr)) else {
             // Not in the set: fine if something further out fixes the site (evidence, `do`),
-            // an error if it would be drawn from its prior.
-            self.next.sample(msg)?;
+            // an error if it would be drawn from its prior (or enumerated over its support).
+            match self.next.sample(msg) {
+                Err(Error::InfiniteSupport { site, .. }) => {
+                    return Err(Error::MissingParameter { site });
+                }
+                other => other?,
+            }
             if msg.prior_draw && !msg.observed && msg.intervention.is_none() {
                 return Err(Error::MissingParameter {
                     site: msg.addr.to_string(),

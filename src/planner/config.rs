@@ -4,6 +4,19 @@ use std::time::Duration;
 
 use crate::error::{Error, Result};
 
+/// What a DESPOT search does when a node's upper bound comes out below its default policy's
+/// value (a bound that is not one, or a lucky rollout against an expected bound).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CrossedBounds {
+    /// Raise the upper bound to the lower bound, as the C++ DESPOT does, and count the node in
+    /// [`SearchStats::bounds_crossed`](crate::planner::SearchStats::bounds_crossed) (default).
+    #[default]
+    Raise,
+    /// Stop the search with [`Error::CrossedBounds`] at the first such node: for checking a new
+    /// bound.
+    Refuse,
+}
+
 /// How long a search may run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Budget {
@@ -117,6 +130,9 @@ pub struct DespotConfig {
     /// 1.4 MB). A larger K × D is refused by [`validate`](DespotConfig::validate) with the
     /// figure, before anything is allocated.
     pub memory_limit: usize,
+    /// What to do with a node whose upper bound is below its lower bound (default
+    /// [`CrossedBounds::Raise`]).
+    pub crossed_bounds: CrossedBounds,
 }
 
 impl Default for DespotConfig {
@@ -130,6 +146,7 @@ impl Default for DespotConfig {
             max_trials: None,
             epsilon0: 1e-6,
             memory_limit: DEFAULT_MEMORY_LIMIT,
+            crossed_bounds: CrossedBounds::Raise,
         }
     }
 }

@@ -7,7 +7,7 @@ use rand::RngExt;
 
 use crate::error::{Error, Result};
 use crate::planner::bounds::{BoundCtx, LowerBound, UpperBound, checked_step, scenario_stream};
-use crate::planner::config::{Budget, DespotConfig};
+use crate::planner::config::{Budget, CrossedBounds, DespotConfig};
 use crate::planner::group::Grouper;
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp, legal_actions_into, legal_in_all};
 use crate::rng::{SiteRng, derive_seed, stream};
@@ -80,7 +80,7 @@ pub struct SearchStats {
     /// the regularisation λ), and was raised to it as the C++ code does. A few are normal with
     /// sampled scenarios (a lucky rollout can beat an expected bound); at the root, or in most
     /// nodes, they say the upper bound is not one, and the search is then only the default
-    /// policy.
+    /// policy. [`CrossedBounds::Refuse`] makes the first one an error instead.
     pub bounds_crossed: usize,
 }
 
@@ -480,6 +480,13 @@ where
         node.upper = disc * ub - lambda;
         let tolerance = 1e-9 * (1.0 + node.default_value.abs());
         if node.util < node.default_value - tolerance {
+            if self.config.crossed_bounds == CrossedBounds::Refuse {
+                return Err(Error::CrossedBounds {
+                    depth,
+                    lower: node.default_value,
+                    upper: node.util,
+                });
+            }
             self.crossed += 1;
         }
         if node.upper < node.lower || depth + 1 >= self.config.depth {

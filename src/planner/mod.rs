@@ -82,6 +82,6 @@ pub use bounds::{
     ModelPolicy, ModelUpperBound, RandomPolicy, RolloutPolicy, TrivialLowerBound,
     TrivialUpperBound, UpperBound,
 };
-pub use config::{Budget, DEFAULT_MEMORY_LIMIT, DespotConfig, MAX_DEPTH};
+pub use config::{Budget, CrossedBounds, DEFAULT_MEMORY_LIMIT, DespotConfig, MAX_DEPTH};
 pub use despot::{Despot, NodeView, SearchStats};
 pub use pomcp::{Exploration, Pomcp, PomcpConfig, PomcpStats, RootBelief};

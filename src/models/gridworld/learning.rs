@@ -28,17 +28,17 @@ pub const COLUMNS: [&str; 4] = ["uc", "u", "a", "delta"];
 /// priors; `uc_share` is the survey's known share of records taken in the influence cell.
 #[model]
 pub fn grid_learner<R: Real>(world: &Grid, uc_share: f64) -> Shift {
-    let p_u = sample!(Dirichlet::<R>::symmetric(3, 1.0)?);
+    let p_u = param!(prior = Dirichlet::<R>::symmetric(3, 1.0)?);
     let mut p_uc: SmallVec<[Simplex<R>; 12]> = SmallVec::new();
     for a in 0..4usize {
         for u in 0..3usize {
-            let row = sample!("p_uc"[a, u] => Dirichlet::<R>::symmetric(4, 1.0)?);
+            let row = param!("p_uc"[a, u] => prior = Dirichlet::<R>::symmetric(4, 1.0)?);
             p_uc.push(row);
         }
     }
     let mut p_0: SmallVec<[Simplex<R>; 4]> = SmallVec::new();
     for a in 0..4usize {
-        let row = sample!("p_0"[a] => Dirichlet::<R>::symmetric(4, 1.0)?);
+        let row = param!("p_0"[a] => prior = Dirichlet::<R>::symmetric(4, 1.0)?);
         p_0.push(row);
     }
     let uc = sample!(Bernoulli::<R>::with_prob(R::from_f64(uc_share))?);
