@@ -1,6 +1,7 @@
 //! Inference on the GridWorld step at (0,2): one exact query, one 5,000-particle importance
 //! query, and the memoisation sweep the paper does before planning (every cell × every action
-//! × both semantics, 5,000 particles each).
+//! × both semantics, 5,000 particles each); and one trace of a model with 100,000 indexed sites
+//! (the duplicate-address check is linear in the sites of a run).
 //!
 //! Run with `cargo bench --bench inference`.
 
@@ -13,6 +14,17 @@ use cardespot::prelude::*;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 const PARTICLES: usize = 5_000;
+
+/// `n` indexed coin flips: one run records `n` sites.
+#[model]
+fn many_coins(n: usize) -> usize {
+    let mut heads = 0;
+    for i in 0..n {
+        let x = sample!([i] => Bernoulli::new(0.5)?);
+        heads += usize::from(x);
+    }
+    heads
+}
 
 fn opts(seed: u64) -> ImportanceOptions {
     ImportanceOptions {
@@ -119,6 +131,15 @@ fn bench(c: &mut Criterion) {
                     .unwrap(),
             );
         })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("long_runs");
+    g.sample_size(20);
+    let coins = many_coins(100_000);
+    g.throughput(Throughput::Elements(100_000));
+    g.bench_function("trace_100000_indexed_sites", |b| {
+        b.iter(|| black_box(coins.trace(7).unwrap().1.len()))
     });
     g.finish();
 }

@@ -760,3 +760,161 @@ fn a_last_step_that_makes_the_data_impossible_is_divergence() {
     });
     assert!(matches!(e, Error::Diverged { .. }), "{e:?}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Beliefs, evaluations and models the planners cannot use
+
+#[test]
+fn weights_whose_sum_overflows_still_normalise() {
+    // Before: [f64::MAX, f64::MAX] summed to +∞ and normalised to [0, 0].
+    use cardespot::models::tiger::TigerState;
+    use cardespot::pomdp::ParticleBelief;
+    let b = ParticleBelief::from_weighted(vec![
+        (TigerState::Left, f64::MAX),
+        (TigerState::Right, f64::MAX),
+    ])
+    .unwrap();
+    assert_eq!(b.weights(), &[0.5, 0.5]);
+}
+
+#[test]
+fn evaluations_of_zero_or_one_episode_say_what_they_cannot_tell() {
+    use cardespot::pomdp::{EpisodeResult, Evaluation, Termination};
+    // Before: zero episodes gave a mean of −0.0, and one episode a standard error of 0.
+    let e = Evaluation::<u8>::from_episodes(vec![], 10).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "episodes",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let one = EpisodeResult::<u8> {
+        seed: 0,
+        discounted_return: 3.0,
+        total_reward: 3.0,
+        steps: 1,
+        termination: Termination::Terminal,
+        planning_time: Duration::ZERO,
+        max_step_time: Duration::ZERO,
+        trials: 0,
+        actions: vec![0],
+        states: vec![],
+    };
+    let eval = Evaluation::from_episodes(vec![one], 10).unwrap();
+    assert_eq!(eval.mean, 3.0);
+    assert_eq!(eval.std_error, f64::INFINITY);
+}
+
+#[test]
+fn a_particle_filter_without_particles_is_an_error() {
+    use cardespot::pomdp::{BeliefUpdater, ParticleBelief, ParticleFilter, Pomdp};
+    // Before: `ParticleFilter::new(0)` emptied the belief.
+    let tiger = Tiger::default();
+    let mut belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();
+    let e = ParticleFilter::new(0)
+        .update(
+            &tiger,
+            &mut belief,
+            Tiger::LISTEN,
+            true,
+            0,
+            &mut cardespot::rng::stream(0, 0, 0),
+        )
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "ParticleFilter::n",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(belief.len(), 2);
+}
+
+/// Tiger with no actions at all, and a step that never reads its random stream.
+struct NoActions;
+
+impl cardespot::pomdp::Pomdp for NoActions {
+    type State = cardespot::models::tiger::TigerState;
+    type Obs = bool;
+    fn num_actions(&self) -> usize {
+        0
+    }
+    fn discount(&self) -> f64 {
+        0.95
+    }
+    fn step(
+        &self,
+        s: &Self::State,
+        _a: usize,
+        _rng: &mut cardespot::rng::SiteRng,
+    ) -> Result<cardespot::pomdp::Step<Self::State, bool>> {
+        Ok(cardespot::pomdp::Step {
+            next: *s,
+            obs: true,
+            reward: 0.0,
+            terminal: false,
+        })
+    }
+    fn initial_belief(&self) -> Vec<(Self::State, f64)> {
+        Tiger::default().initial_belief()
+    }
+    fn max_reward(&self) -> f64 {
+        0.0
+    }
+    fn best_worst_action(&self) -> cardespot::pomdp::ValuedAction {
+        cardespot::pomdp::ValuedAction {
+            action: 0,
+            value: 0.0,
+        }
+    }
+}
+
+#[test]
+fn a_model_without_actions_is_refused_by_both_planners() {
+    use cardespot::pomdp::{ParticleBelief, Planner, Pomdp};
+    // Before: DESPOT and its bounds indexed action 0 of an empty action set and panicked.
+    let belief = ParticleBelief::from_weighted(NoActions.initial_belief()).unwrap();
+    let cfg = DespotConfig {
+        budget: Budget::Trials(10),
+        ..DespotConfig::default()
+    };
+    let mut despot = Despot::new(cfg, TrivialLowerBound, TrivialUpperBound).unwrap();
+    let e = despot.plan(&NoActions, &belief, 1).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "num_actions",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let mut pomcp = Pomcp::for_model(
+        &NoActions,
+        PomcpConfig {
+            budget: Budget::Trials(10),
+            ..PomcpConfig::default()
+        },
+    )
+    .unwrap();
+    let e = pomcp.plan(&NoActions, &belief, 1).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "num_actions",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+}
