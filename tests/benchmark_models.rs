@@ -223,3 +223,29 @@ fn rocksample_mdp_bound_dominates_the_east_bound() {
         .unwrap_err();
     assert!(e.to_string().contains("`discount`"));
 }
+
+#[test]
+fn tag_mode_mdp_default_value_at_the_start_follows_the_cpp_tie_rule() {
+    // At Tag's initial belief the 500 sampled states are nearly all distinct. Breaking the
+    // mode's ties toward the lowest state index made the "mode" one corner (robot 0, opponent
+    // 0) in most searches, and the root's default value about −17.2 in 12 of 20 seeds; the C++
+    // rule (the first state whose count exceeds the running maximum) gives −9.6 on average
+    // over 20 seeds there, with one seed near −17.4.
+    use cardespot::planner::{Budget, Despot, DespotConfig};
+    use cardespot::pomdp::ParticleBelief;
+    let tag = Tag::new();
+    let bounds = tag.bounds().unwrap();
+    let cfg = DespotConfig {
+        lambda: 0.01,
+        budget: Budget::Trials(1),
+        ..DespotConfig::default()
+    };
+    let mut despot = Despot::new(cfg, bounds.lower.clone(), bounds.upper.clone()).unwrap();
+    let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
+    let values: Vec<f64> = (0..20)
+        .map(|seed| despot.search(&tag, &belief, seed).unwrap().root_default)
+        .collect();
+    let mean = values.iter().sum::<f64>() / 20.0;
+    let corners = values.iter().filter(|v| **v < -15.0).count();
+    assert!(mean > -11.5 && corners <= 3, "mean {mean}, {corners} of 20 below −15: {values:?}");
+}

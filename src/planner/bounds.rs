@@ -429,7 +429,11 @@ impl<P: Pomdp> RolloutPolicy<P> for ModelPolicy {
 }
 
 /// The MDP-optimal action of the mode (most frequent) state of the particles (the C++
-/// `ModeStatePolicy` with MDP actions, "MODE-MDP"). Ties go to the lowest state index.
+/// `ModeStatePolicy` with MDP actions, "MODE-MDP"). Ties go as in the C++ code: the mode is the
+/// first state, in particle order, whose count exceeds every count before it, so among
+/// equally frequent states the one that reached that count first. (Breaking ties by state
+/// index instead makes the mode of a belief whose particles are all distinct the lowest-indexed
+/// state, whatever the belief: at Tag's start that is one corner in most searches.)
 #[derive(Debug, Clone)]
 pub struct ModeMdpPolicy {
     solution: Arc<MdpSolution>,
@@ -472,30 +476,33 @@ impl<P: FinitePomdp> RolloutPolicy<P> for ModeMdpPolicy {
             return Ok(self.solution.policy[model.index_of(&states[0])?] as usize);
         }
         self.touched.clear();
+        let (mut best_count, mut mode) = (0u32, 0usize);
+        let mut failed = None;
         for s in states {
             let i = match model.index_of(s) {
                 Ok(i) => i,
                 Err(e) => {
-                    for &j in &self.touched {
-                        self.counts[j] = 0;
-                    }
-                    return Err(e);
+                    failed = Some(e);
+                    break;
                 }
             };
-            if self.counts[i] == 0 {
+            let c = &mut self.counts[i];
+            if *c == 0 {
                 self.touched.push(i);
             }
-            self.counts[i] += 1;
-        }
-        let mut best = (0u32, usize::MAX);
-        for &i in &self.touched {
-            let c = self.counts[i];
-            if c > best.0 || (c == best.0 && i < best.1) {
-                best = (c, i);
+            *c += 1;
+            if *c > best_count {
+                best_count = *c;
+                mode = i;
             }
-            self.counts[i] = 0;
         }
-        Ok(self.solution.policy[best.1] as usize)
+        for &j in &self.touched {
+            self.counts[j] = 0;
+        }
+        match failed {
+            Some(e) => Err(e),
+            None => Ok(self.solution.policy[mode] as usize),
+        }
     }
 }
 
