@@ -28,7 +28,25 @@ pub fn mix64(mut z: u64) -> u64 {
 /// ```
 #[inline]
 pub fn derive_seed(seed: u64, a: u64, b: u64) -> u64 {
-    mix64(mix64(mix64(seed) ^ a) ^ b.wrapping_mul(0xD6E8_FEB8_6659_FD93))
+    derive_seed_from_prefix(seed_prefix(seed, a), b)
+}
+
+/// The part of [`derive_seed`]`(seed, a, b)` that does not depend on `b`: with
+/// [`derive_seed_from_prefix`], streams `(a, b)` for many `b` cost one mix each.
+///
+/// ```
+/// use cardespot::rng::{derive_seed, derive_seed_from_prefix, seed_prefix};
+/// assert_eq!(derive_seed_from_prefix(seed_prefix(7, 1), 2), derive_seed(7, 1, 2));
+/// ```
+#[inline]
+pub fn seed_prefix(seed: u64, a: u64) -> u64 {
+    mix64(mix64(seed) ^ a)
+}
+
+/// [`derive_seed`]`(seed, a, b)` from [`seed_prefix`]`(seed, a)`.
+#[inline]
+pub fn derive_seed_from_prefix(prefix: u64, b: u64) -> u64 {
+    mix64(prefix ^ b.wrapping_mul(0xD6E8_FEB8_6659_FD93))
 }
 
 /// A generator for stream `(a, b)` of `seed`.

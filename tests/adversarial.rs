@@ -340,7 +340,7 @@ fn a_time_budget_that_would_overflow_the_clock_is_refused() {
 #[test]
 fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
     // Before: depth usize::MAX overflowed a capacity, 2^31 aborted allocating 17 GB, and
-    // K = 10^6 took 2.8 GB whatever the trial count.
+    // K = 10^6 took 2.8 GB whatever the trial count (a K × D table of streams).
     let e = despot_error(DespotConfig {
         depth: usize::MAX,
         ..DespotConfig::default()
@@ -349,8 +349,18 @@ fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
         matches!(e, Error::InvalidConfig { param: "depth", .. }),
         "{e:?}"
     );
+    // Now a search sets aside a few bytes per scenario and a stream table of at most 16 MiB:
+    // K = 10^6 passes, K = 10^8 (1.2 GB before the first trial) is refused with the figure.
+    assert!(
+        DespotConfig {
+            scenarios: 1_000_000,
+            ..DespotConfig::default()
+        }
+        .validate()
+        .is_ok()
+    );
     let e = despot_error(DespotConfig {
-        scenarios: 1_000_000,
+        scenarios: 100_000_000,
         ..DespotConfig::default()
     });
     assert!(
@@ -367,13 +377,25 @@ fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
     // Raising the limit is the way out.
     assert!(
         DespotConfig {
-            scenarios: 1_000_000,
+            scenarios: 100_000_000,
             memory_limit: 4 << 30,
             ..DespotConfig::default()
         }
         .validate()
         .is_ok()
     );
+    // A deep search no longer costs K × D up front: D = 10^6 (16 GB of streams before) runs.
+    use cardespot::pomdp::{ParticleBelief, Pomdp};
+    let tiger = Tiger::default();
+    let belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();
+    let deep = DespotConfig {
+        depth: 1_000_000,
+        budget: Budget::Trials(5),
+        ..DespotConfig::default()
+    };
+    let mut p = Despot::new(deep, TrivialLowerBound, TrivialUpperBound).unwrap();
+    assert!(deep.up_front_bytes(1) < 30e6, "{}", deep.up_front_bytes(1));
+    assert_eq!(p.search(&tiger, &belief, 3).unwrap().trials, 5);
     let e = Pomcp::<Tiger>::new(PomcpConfig {
         depth: MAX_DEPTH + 1,
         ..PomcpConfig::default()

@@ -247,5 +247,8 @@ fn tag_mode_mdp_default_value_at_the_start_follows_the_cpp_tie_rule() {
         .collect();
     let mean = values.iter().sum::<f64>() / 20.0;
     let corners = values.iter().filter(|v| **v < -15.0).count();
-    assert!(mean > -11.5 && corners <= 3, "mean {mean}, {corners} of 20 below −15: {values:?}");
+    assert!(
+        mean > -11.5 && corners <= 3,
+        "mean {mean}, {corners} of 20 below −15: {values:?}"
+    );
 }

@@ -63,6 +63,9 @@ pub struct RockSample {
     start: (u8, u8),
     /// The sensor's half-efficiency distance d₀ (20).
     pub half_efficiency: f64,
+    /// `check_accuracy` at every cell (row-major) for every rock, for d₀ = `accuracy_d0`.
+    accuracy: Vec<f64>,
+    accuracy_d0: f64,
     /// The discount γ (0.95, as in the C++ example).
     pub discount: f64,
 }
@@ -170,14 +173,25 @@ impl RockSample {
                 *cell = Some(i as u8);
             }
         }
-        Ok(Self {
+        let mut rs = Self {
             size: n as u8,
             rocks: rocks.to_vec(),
             rock_at,
             start,
             half_efficiency: 20.0,
+            accuracy: Vec::new(),
+            accuracy_d0: f64::NAN,
             discount: 0.95,
-        })
+        };
+        rs.accuracy_d0 = rs.half_efficiency;
+        rs.accuracy = (0..n * n)
+            .flat_map(|c| {
+                let (x, y) = ((c % n) as u8, (c / n) as u8);
+                let rs = &rs;
+                (0..rocks.len()).map(move |r| rs.accuracy_from(x, y, r))
+            })
+            .collect();
+        Ok(rs)
     }
 
     /// The grid side n.
@@ -200,7 +214,19 @@ impl RockSample {
     }
 
     /// P(correct report) of Check(`rock`) from (x, y).
+    #[inline]
     pub fn check_accuracy(&self, x: u8, y: u8, rock: usize) -> f64 {
+        // Tabulated at construction; computed when `half_efficiency` has been changed since.
+        if self.half_efficiency.to_bits() == self.accuracy_d0.to_bits() {
+            let cell = y as usize * self.size as usize + x as usize;
+            if let Some(p) = self.accuracy.get(cell * self.rocks.len() + rock) {
+                return *p;
+            }
+        }
+        self.accuracy_from(x, y, rock)
+    }
+
+    fn accuracy_from(&self, x: u8, y: u8, rock: usize) -> f64 {
         let (rx, ry) = self.rocks[rock];
         let d = ((x as f64 - rx as f64).powi(2) + (y as f64 - ry as f64).powi(2)).sqrt();
         0.5 * (1.0 + (-d / self.half_efficiency).exp2())
@@ -408,11 +434,18 @@ impl LowerBound<RockSample> for RockSampleEastBound {
         _ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<ValuedAction> {
-        let n = model.size as i32;
-        let v: f64 = states
-            .iter()
-            .map(|s| 10.0 * ctx.discount.powi(n - s.x as i32 - 1))
-            .sum();
+        // Particles per column, then one power per column.
+        let n = model.size as usize;
+        let mut per_column = [0u32; 256];
+        for s in states {
+            per_column[(s.x as usize).min(n.saturating_sub(1))] += 1;
+        }
+        let mut v = 0.0;
+        let mut exit = 10.0; // 10·γ^(n − x − 1), from x = n − 1 down
+        for x in (0..n).rev() {
+            v += f64::from(per_column[x]) * exit;
+            exit *= ctx.discount;
+        }
         Ok(ValuedAction {
             action: RockSample::EAST,
             value: ctx.weight * v,

@@ -25,6 +25,7 @@ use rand::RngExt;
 
 use crate::error::{Error, Result};
 use crate::planner::group::Grouper;
+use crate::planner::scenarios::ScenarioStreams;
 use crate::pomdp::{FinitePomdp, MdpSolution, Pomdp, ValuedAction};
 use crate::rng::{SiteRng, derive_seed, stream};
 
@@ -44,9 +45,9 @@ pub struct BoundCtx<'a> {
     pub weight: f64,
     pub(crate) seed: u64,
     pub(crate) deadline: Option<Instant>,
-    /// The search's table of scenario streams, `stream(seed, i, d)` at `i · D + d`
-    /// (empty outside a search: streams are then derived on demand).
-    pub(crate) streams: &'a [SiteRng],
+    /// The search's scenario streams (`None` outside a search: each stream is then derived in
+    /// full).
+    pub(crate) streams: Option<&'a ScenarioStreams>,
 }
 
 impl BoundCtx<'static> {
@@ -59,7 +60,7 @@ impl BoundCtx<'static> {
             weight,
             seed,
             deadline: None,
-            streams: &[],
+            streams: None,
         }
     }
 }
@@ -67,10 +68,13 @@ impl BoundCtx<'static> {
 impl BoundCtx<'_> {
     /// The random stream of `scenario` at `depth`, `crate::rng::stream(seed, scenario,
     /// depth)`: the one every step of that scenario at that depth uses, in the tree and in
-    /// rollouts alike. Inside a search it is copied from a table built once per search.
+    /// rollouts alike.
     #[inline]
     pub fn stream(&self, scenario: u32, depth: usize) -> SiteRng {
-        scenario_stream(self.streams, self.search_depth, self.seed, scenario, depth)
+        match self.streams {
+            Some(s) => s.get(scenario, depth),
+            None => stream(self.seed, u64::from(scenario), depth as u64),
+        }
     }
 
     /// A stream for a policy's own choices at a node (keyed by its first scenario).
@@ -200,25 +204,6 @@ pub trait UpperBound<P: Pomdp> {
         ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<f64>;
-}
-
-/// The stream of `scenario` at `depth`: copied from a search's table of streams (row-major,
-/// `search_depth` per scenario) when it has one, else derived from the seed — the same numbers
-/// either way.
-#[inline]
-pub(crate) fn scenario_stream(
-    streams: &[SiteRng],
-    search_depth: usize,
-    seed: u64,
-    scenario: u32,
-    depth: usize,
-) -> SiteRng {
-    if depth < search_depth
-        && let Some(r) = streams.get(scenario as usize * search_depth + depth)
-    {
-        return r.clone();
-    }
-    stream(seed, scenario as u64, depth as u64)
 }
 
 /// One step of the model, with a non-finite reward turned into [`Error::NonFiniteReward`]

@@ -92,7 +92,7 @@ pub(crate) fn check_depth(depth: usize, what: &str) -> Result<()> {
     Ok(())
 }
 
-/// The default cap on the memory a search's scenario-stream table may take (1 GiB).
+/// The default cap on the memory a search sets aside before its first trial (1 GiB).
 pub const DEFAULT_MEMORY_LIMIT: usize = 1 << 30;
 
 /// The parameters of [`Despot`](crate::planner::Despot). Defaults follow the C++ code
@@ -125,10 +125,11 @@ pub struct DespotConfig {
     /// ε₀: the search stops once the root gap is at most this (default 1e-6 as hard-coded in
     /// the C++ code; ARDESPOT.jl's `epsilon_0`, default 0 there).
     pub epsilon0: f64,
-    /// The most memory, in bytes, the search may set aside up front for its K × D scenario
-    /// streams (default [`DEFAULT_MEMORY_LIMIT`], 1 GiB; the paper's K = 500, D = 90 takes
-    /// 1.4 MB). A larger K × D is refused by [`validate`](DespotConfig::validate) with the
-    /// figure, before anything is allocated.
+    /// The most memory, in bytes, a search may set aside before its first trial
+    /// ([`up_front_bytes`](DespotConfig::up_front_bytes); default [`DEFAULT_MEMORY_LIMIT`],
+    /// 1 GiB; the paper's K = 500, D = 90 with 8-byte states takes 1.5 MB). More is refused
+    /// with the figure before anything is allocated, by [`validate`](DespotConfig::validate)
+    /// (without the states) and by each search (with them).
     pub memory_limit: usize,
     /// What to do with a node whose upper bound is below its lower bound (default
     /// [`CrossedBounds::Raise`]).
@@ -196,20 +197,33 @@ impl DespotConfig {
                 format!("ε₀ must be finite and ≥ 0, got {}", self.epsilon0),
             ));
         }
-        let bytes = self
-            .scenarios
-            .checked_mul(self.depth)
-            .and_then(|n| n.checked_mul(std::mem::size_of::<crate::rng::SiteRng>()));
-        if bytes.is_none_or(|b| b > self.memory_limit) {
-            let need = self.scenarios as f64
-                * self.depth as f64
-                * std::mem::size_of::<crate::rng::SiteRng>() as f64;
+        self.check_memory(0)?;
+        Ok(())
+    }
+
+    /// The bytes a search sets aside before its first trial, for states of `state_bytes`
+    /// bytes: per scenario its id, two copies of its state (the drawn sample and the root's
+    /// particles) and its streams (a seed, and a table of at most 16 MiB in all, deeper
+    /// streams being derived when used); per depth a discount factor. The tree then grows
+    /// with the trials.
+    pub fn up_front_bytes(&self, state_bytes: usize) -> f64 {
+        let per_scenario = (std::mem::size_of::<u32>() + 2 * state_bytes) as f64;
+        self.scenarios as f64 * per_scenario
+            + crate::planner::scenarios::ScenarioStreams::bytes(self.scenarios, self.depth)
+            + (self.depth as f64 + 1.0) * 8.0
+    }
+
+    /// [`Error::InvalidConfig`] on `memory_limit` when [`up_front_bytes`](Self::up_front_bytes)
+    /// exceeds it.
+    pub(crate) fn check_memory(&self, state_bytes: usize) -> Result<()> {
+        let need = self.up_front_bytes(state_bytes);
+        if need > self.memory_limit as f64 {
             return Err(bad(
                 "memory_limit",
                 format!(
-                    "K = {} scenarios × D = {} steps need {:.3e} bytes of scenario streams, \
-                     above the limit of {} bytes: lower K or D, or raise memory_limit",
-                    self.scenarios, self.depth, need, self.memory_limit
+                    "K = {} scenarios and D = {} steps need {need:.3e} bytes before the first \
+                     trial, above the limit of {} bytes: lower K or D, or raise memory_limit",
+                    self.scenarios, self.depth, self.memory_limit
                 ),
             ));
         }

@@ -6,11 +6,12 @@ use std::time::{Duration, Instant};
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::planner::bounds::{BoundCtx, LowerBound, UpperBound, checked_step, scenario_stream};
+use crate::planner::bounds::{BoundCtx, LowerBound, UpperBound, checked_step};
 use crate::planner::config::{Budget, CrossedBounds, DespotConfig};
 use crate::planner::group::Grouper;
+use crate::planner::scenarios::ScenarioStreams;
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp, legal_actions_into, legal_in_all};
-use crate::rng::{SiteRng, derive_seed, stream};
+use crate::rng::{derive_seed, stream};
 
 const NONE: u32 = u32::MAX;
 /// Key of the stream that draws the K scenarios from the belief.
@@ -147,8 +148,8 @@ pub struct Despot<P: Pomdp, L, U> {
     /// γ^d for d = 0..=D, for the discount `discount` of the model last searched.
     discounts: Vec<f64>,
     discount: f64,
-    /// `stream(seed, i, d)` at `i · D + d`, rebuilt at each search.
-    streams: Vec<SiteRng>,
+    /// The scenarios' streams, prepared at each search.
+    streams: ScenarioStreams,
     seed: u64,
     deadline: Option<Instant>,
     last: Option<SearchStats>,
@@ -186,7 +187,7 @@ where
             grouper: Grouper::default(),
             discounts: Vec::new(),
             discount: f64::NAN,
-            streams: Vec::new(),
+            streams: ScenarioStreams::default(),
             seed: 0,
             deadline: None,
             last: None,
@@ -290,6 +291,7 @@ where
                 reason: "the model has no actions to plan over".into(),
             });
         }
+        self.config.check_memory(std::mem::size_of::<P::State>())?;
         if discount.to_bits() != self.discount.to_bits() {
             self.discount = discount;
             self.discounts = (0..=self.config.depth)
@@ -306,11 +308,8 @@ where
         self.crossed = 0;
         self.states.clear();
         self.ids.clear();
-        // The scenario streams, built once (the C++ code's K × D `RandomStreams`).
-        let depth = self.config.depth;
-        self.streams.clear();
-        self.streams
-            .extend((0..k as u64).flat_map(|i| (0..depth as u64).map(move |d| stream(seed, i, d))));
+        // The scenario streams (the C++ code's K × D `RandomStreams`, derived on demand).
+        self.streams.prepare(seed, k, self.config.depth);
         // K scenarios by systematic resampling, then shuffled (as the C++ code does).
         let mut rng = stream(seed, SAMPLE_STREAM, 0);
         belief.systematic_sample_into(k, &mut rng, &mut self.sample);
@@ -452,7 +451,7 @@ where
             weight: 1.0 / self.config.scenarios as f64,
             seed: self.seed,
             deadline: self.deadline,
-            streams: &self.streams,
+            streams: Some(&self.streams),
         };
         let lb = self.lower.value(model, states, ids, &ctx)?;
         if !lb.value.is_finite() {
@@ -517,8 +516,7 @@ where
                 let id = self.ids[k];
                 // The determinisation rule: scenario `id` at depth `depth` uses the same
                 // stream whatever the action.
-                let mut rng =
-                    scenario_stream(&self.streams, self.config.depth, self.seed, id, depth);
+                let mut rng = self.streams.get(id, depth);
                 let out = checked_step(model, &self.states[k], a, &mut rng, depth)?;
                 rsum += out.reward;
                 if !out.terminal {
@@ -600,7 +598,7 @@ where
         let start = self.states.len();
         for k in ps..ps + pl {
             let id = self.ids[k];
-            let mut rng = scenario_stream(&self.streams, self.config.depth, self.seed, id, depth);
+            let mut rng = self.streams.get(id, depth);
             let out = model.step(&self.states[k], a, &mut rng)?;
             if !out.terminal && Some(out.obs) == obs {
                 self.states.push(out.next);

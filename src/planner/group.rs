@@ -1,7 +1,8 @@
 //! Grouping particles by observation without allocating per call.
 
-use std::collections::HashMap;
 use std::hash::Hash;
+
+use ahash::AHashMap;
 
 /// Above this many distinct observations, lookups switch from a linear scan to a hash map.
 const LINEAR_LIMIT: usize = 8;
@@ -10,7 +11,9 @@ const LINEAR_LIMIT: usize = 8;
 #[derive(Debug, Clone)]
 pub(crate) struct Grouper<O> {
     distinct: Vec<O>,
-    map: HashMap<O, u32>,
+    /// Key → group, for many distinct keys (groups keep first-appearance order whatever the
+    /// map's hashing, so its per-process seed never shows in a result).
+    map: AHashMap<O, u32>,
     group_of: Vec<u32>,
     starts: Vec<u32>,
     /// Indices into the grouped slice, group by group.
@@ -21,7 +24,7 @@ impl<O> Default for Grouper<O> {
     fn default() -> Self {
         Self {
             distinct: Vec::new(),
-            map: HashMap::new(),
+            map: AHashMap::new(),
             group_of: Vec::new(),
             starts: Vec::new(),
             order: Vec::new(),
@@ -31,6 +34,7 @@ impl<O> Default for Grouper<O> {
 
 impl<O: Copy + Eq + Hash> Grouper<O> {
     /// Groups `keys`; afterwards group `g` is `order[start(g)..start(g + 1)]` with key `key(g)`.
+    #[inline]
     pub fn group(&mut self, keys: &[O]) {
         self.distinct.clear();
         if !self.map.is_empty() {

@@ -38,8 +38,9 @@
 //! 2. **Randomness.** Each (scenario, depth) has its own seedable generator (as in
 //!    ARDESPOT.jl's memorising source) instead of one uniform double: a step may draw any
 //!    number of values. The semantics — one stream per scenario and depth, shared by every
-//!    action — are the C++ ones. Streams are derived by hashing (seed, scenario, depth), so
-//!    no K × D matrix is stored.
+//!    action — are the C++ ones. Streams are derived by hashing (seed, scenario, depth); a
+//!    search keeps those of its first depths in a depth-major table of at most 16 MiB (all
+//!    of them at the usual K and D) and derives deeper ones when used.
 //! 3. **Stored values.** As in the C++ code: every value is weighted and discounted to the
 //!    root, and each belief node keeps l₀ (its default value and action) and the unregularised
 //!    utility upper bound U needed by the blocker test.
@@ -65,7 +66,8 @@
 //! but its arena is kept; only expanded belief nodes store their particles (a new child's
 //! particles live in a scratch buffer while its bounds are computed and are re-derived from
 //! its parent's, exactly, if it is expanded), so memory grows with trials rather than with the
-//! nodes created; the K × D scenario streams are built once per search; bounds that return NaN or ±∞ are errors ([`Error::NonFiniteBound`]),
+//! nodes created; the streams of deep levels are derived when used, not tabulated (at most 16 MiB of
+//! them per search, whatever K and D); bounds that return NaN or ±∞ are errors ([`Error::NonFiniteBound`]),
 //! as is a model step with a non-finite reward ([`Error::NonFiniteReward`]).
 //!
 //! [`Error::NonFiniteBound`]: crate::Error::NonFiniteBound
@@ -76,6 +78,7 @@ pub mod config;
 pub mod despot;
 mod group;
 pub mod pomcp;
+mod scenarios;
 
 pub use bounds::{
     BoundCtx, DefaultPolicyLowerBound, LazyRng, LowerBound, MdpUpperBound, ModeMdpPolicy,
