@@ -85,8 +85,9 @@
 //! for your own planner and reuse the simulator, the exact oracles and the causal bridge.
 //!
 //! **4. Learning.** A model generic over the scalar ([`real::Real`]) can be fitted to data by
-//! gradient: [`learn::fit_map`] finds the MAP of its continuous sites (`param!` sites without
-//! priors are maximum likelihood), and the fitted [`learn::Params`] plug back into the model.
+//! gradient: [`learn::fit_map`] finds the MAP of the parameters it declares (`param!(prior =
+//! ..)`; `param!(init)` without a prior is maximum likelihood), summing out the discrete sites
+//! each record leaves unobserved, and the fitted [`learn::Params`] plug back into the model.
 //!
 //! The README's two commands run the paper's experiment end to end and the test suite.
 //!

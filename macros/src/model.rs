@@ -224,11 +224,17 @@ impl Rewriter {
             }
         };
         if let Some(prev) = self.sites.iter().find(|s| s.name == name) {
-            let _ = prev.span;
-            self.errors.push(syn::Error::new(
+            let mut e = syn::Error::new(
                 args.name.as_ref().map(|l| l.span()).unwrap_or(span),
-                format!("duplicate site address `{name}`: another site of this model already has this name; give each site its own name"),
+                format!(
+                    "duplicate site address `{name}`: another site of this model already has this name; give each site its own name"
+                ),
+            );
+            e.combine(syn::Error::new(
+                prev.span,
+                format!("the first site named `{name}` is here"),
             ));
+            self.errors.push(e);
             return None;
         }
         let index_exprs: Vec<Expr> = args

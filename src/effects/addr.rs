@@ -304,7 +304,8 @@ impl fmt::Debug for Addr {
 /// a hash set once it is long, so that a run of n sites costs O(n) checks, not O(n²).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct RepeatCheck {
-    seen: ahash::AHashSet<(&'static str, Index)>,
+    /// Created at the first long run (most queries never have one).
+    seen: Option<ahash::AHashSet<(&'static str, Index)>>,
 }
 
 impl RepeatCheck {
@@ -314,8 +315,10 @@ impl RepeatCheck {
     /// Forgets the previous run.
     #[inline]
     pub(crate) fn clear(&mut self) {
-        if !self.seen.is_empty() {
-            self.seen.clear();
+        if let Some(seen) = self.seen.as_mut()
+            && !seen.is_empty()
+        {
+            seen.clear();
         }
     }
 
@@ -332,13 +335,14 @@ impl RepeatCheck {
         if earlier.len() < Self::LINEAR {
             return earlier.iter().any(|e| addr_of(e) == *addr);
         }
-        if self.seen.is_empty() {
+        let seen = self.seen.get_or_insert_with(Default::default);
+        if seen.is_empty() {
             for e in earlier {
                 let a = addr_of(e);
-                self.seen.insert((a.site.name, a.index));
+                seen.insert((a.site.name, a.index));
             }
         }
-        !self.seen.insert((addr.site.name, addr.index))
+        !seen.insert((addr.site.name, addr.index))
     }
 }
 

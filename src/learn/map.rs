@@ -27,7 +27,7 @@ use crate::learn::adam::{Adam, AdamConfig};
 use crate::learn::data::Grouped;
 use crate::learn::params::{FittedParam, Params};
 use crate::learn::tape::{self, Var};
-use crate::learn::transform::{constrain, unconstrain, unconstrained_dim};
+use crate::learn::transform::{constrain, unconstrain};
 use crate::real::Real;
 use crate::rng::stream;
 
@@ -262,6 +262,8 @@ fn record_log_lik<M: Model<Var>>(
 /// - a record naming a site the model lacks or never visits ([`Error::UnknownSite`],
 ///   [`Error::SiteNotVisited`]), or with a value of the wrong type ([`Error::WrongType`]);
 /// - a record of probability zero ([`Error::ZeroEvidence`] naming the record);
+/// - a continuous `sample!` site that no record observes ([`Error::UndeclaredParameter`]:
+///   declare parameters with `param!`);
 /// - divergence: a non-finite loss or gradient ([`Error::Diverged`] naming the parameter);
 /// - bad settings: no data, zero steps, a non-positive learning rate or batch.
 pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Result<Fit> {
@@ -493,7 +495,6 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
             })
             .collect(),
     };
-    let _ = unconstrained_dim;
     Ok(Fit {
         params,
         losses,

@@ -73,11 +73,12 @@
 //! [`Error::NonFiniteBound`]: crate::Error::NonFiniteBound
 //! [`Error::NonFiniteReward`]: crate::Error::NonFiniteReward
 
-pub mod bounds;
-pub mod config;
-pub mod despot;
+// One public path per item: the modules are private and their items re-exported here.
+mod bounds;
+mod config;
+mod despot;
 mod group;
-pub mod pomcp;
+mod pomcp;
 mod scenarios;
 
 pub use bounds::{
@@ -87,4 +88,7 @@ pub use bounds::{
 };
 pub use config::{Budget, CrossedBounds, DEFAULT_MEMORY_LIMIT, DespotConfig, MAX_DEPTH};
 pub use despot::{Despot, NodeView, SearchStats};
-pub use pomcp::{Exploration, Pomcp, PomcpConfig, PomcpStats, RootBelief};
+pub use pomcp::{
+    Exploration, MAX_OWN_PARTICLES, MAX_REINVIGORATION_STEPS, Pomcp, PomcpConfig, PomcpStats,
+    RootBelief,
+};
