@@ -1,0 +1,107 @@
+#!/usr/bin/env bash
+# Side-by-side AR-DESPOT: this crate's planner against the C++ AdaCompNUS/despot, at equal trial
+# budgets, one thread each, in interleaved pairs (C++, then ours), on Tag and RockSample(7,8)
+# with the C++ examples' default bounds and settings (K = 500, D = 90, γ = 0.95, ξ = 0.95;
+# Tag λ = 0.01, RockSample λ = 0).
+#
+#   scripts/compare_cpp.sh DESPOT_SOURCE [TRIALS] [RUNS] [PAIRS]
+#
+# DESPOT_SOURCE is a checkout of https://github.com/AdaCompNUS/despot. The script copies it to
+# $WORK (default /tmp/cardespot-cpp), adds a trial cap to the C++ search (the loop in
+# src/solver/despot.cpp also stops after $DESPOT_MAX_TRIALS trials, and prints each search's
+# trial count to stderr; nothing else changes), builds it with -DCMAKE_BUILD_TYPE=Release (its
+# CMake sets no build type), builds our `benchmarks` example in release mode, and prints, per
+# problem and pair: mean discounted return ± SE, total trials, process CPU seconds, trials per
+# CPU-second, and peak RSS, then the ratios ours / C++ (min / median / max over the pairs).
+# Needs cmake, g++, make and GNU time (/usr/bin/time).
+set -euo pipefail
+
+src=${1:?usage: scripts/compare_cpp.sh DESPOT_SOURCE [TRIALS] [RUNS] [PAIRS]}
+trials=${2:-200}
+runs=${3:-10}
+pairs=${4:-3}
+work=${WORK:-/tmp/cardespot-cpp}
+repo=$(cd "$(dirname "$0")/.." && pwd)
+
+echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); trials/step $trials, runs $runs, pairs $pairs" >&2
+
+# 1. The C++ planner, with a trial cap.
+if [ ! -f "$work/.built" ]; then
+  rm -rf "$work" && mkdir -p "$work"
+  cp -r "$src"/. "$work"/
+  rm -rf "$work/build"
+  f="$work/src/solver/despot.cpp"
+  grep -q 'DESPOT_MAX_TRIALS' "$f" || {
+    # The first search loop (DESPOT::ConstructTree): add the cap to its stop rule, then report.
+    perl -0pi -e 's/(\} while \(used_time \* \(num_trials \+ 1\.0\) \/ num_trials < timeout\s*&& \(root->upper_bound\(\) - root->lower_bound\(\)\) > 1e-6)\);/$1\n\t\t&& (getenv("DESPOT_MAX_TRIALS") == NULL || num_trials < atoi(getenv("DESPOT_MAX_TRIALS"))));\n\tif (getenv("DESPOT_MAX_TRIALS") != NULL) fprintf(stderr, "trials %d\\n", num_trials);/' "$f"
+    sed -i '1i #include <cstdlib>\n#include <cstdio>' "$f"
+  }
+  grep -q 'DESPOT_MAX_TRIALS' "$f" || { echo "could not patch $f" >&2; exit 1; }
+  mkdir -p "$work/build"
+  (cd "$work/build" && cmake -DCMAKE_BUILD_TYPE=Release -DCMAKE_POLICY_VERSION_MINIMUM=3.5 .. >/dev/null 2>&1 \
+    && make -j"$(nproc)" despot_tag despot_rock_sample >/dev/null 2>&1)
+  touch "$work/.built"
+fi
+cpp_tag="$work/build/examples/cpp_models/tag/despot_tag"
+cpp_rs="$work/build/examples/cpp_models/rock_sample/despot_rock_sample"
+
+# 2. Ours.
+(cd "$repo" && cargo build --release --example benchmarks >/dev/null 2>&1)
+ours="$repo/target/release/examples/benchmarks"
+
+# Runs a command under GNU time: its output in $1.stdout and $1.stderr, and "user system
+# peak-kB" in $1.time.
+timed() {
+  local out=$1; shift
+  /usr/bin/time -f "%U %S %M" -o "$out.time" "$@" >"$out.stdout" 2>"$out.stderr"
+}
+
+row() { # problem side pair return se trials cpu rss
+  printf '| %s | %s | %s | %s ± %s | %s | %.2f | %.1f | %.0f |\n' "$1" "$2" "$3" "$4" "$5" "$6" "$7" \
+    "$(echo "$6 / $7" | bc -l)" "$(echo "$8 / 1024" | bc -l)"
+}
+
+tmp=$(mktemp -d)
+echo "| problem | side | pair | return ± SE | trials | CPU s | trials per CPU-s | peak RSS (MB) |"
+echo "|---|---|---|---|---|---|---|---|"
+declare -A ratio_speed ratio_rss
+for problem in tag rs78; do
+  for pair in $(seq 1 "$pairs"); do
+    seed=$((41 + pair))
+    # C++: a time budget far above what the cap needs, the cap in the environment.
+    if [ "$problem" = tag ]; then
+      cmd=("$cpp_tag" --runs "$runs" -t 1000 -p 0.01 -r "$seed" --silence)
+    else
+      cmd=("$cpp_rs" --size 7 --number 8 --runs "$runs" -t 1000 -r "$seed" --silence)
+    fi
+    DESPOT_MAX_TRIALS=$trials timed "$tmp/cpp" "${cmd[@]}"
+    read -r cu cs crss <"$tmp/cpp.time"
+    ccpu=$(echo "$cu + $cs" | bc -l)
+    ctrials=$(awk '$1 == "trials" { s += $2 } END { print s + 0 }' "$tmp/cpp.stderr")
+    read -r cret cse < <(sed -n 's/^Average total discounted reward (stderr) = \([-0-9.e]*\) (\([-0-9.e]*\)).*/\1 \2/p' "$tmp/cpp.stdout")
+    row "$problem" "C++" "$pair" "$cret" "$cse" "$ctrials" "$ccpu" "$crss"
+    # Ours: one thread, the same trial budget.
+    timed "$tmp/ours" "$ours" --problems "$problem" --trials "$trials" --runs "$runs" --threads 1 --seed "$seed"
+    read -r ou os orss <"$tmp/ours.time"
+    ocpu=$(echo "$ou + $os" | bc -l)
+    # The example's table row: | name | planner | mean ± se | published | trials/step | time | max | steps/episode | ...
+    line=$(grep -E '^\| (Tag|RockSample\(7,8\)) \| AR-DESPOT' "$tmp/ours.stdout" | head -1)
+    oret=$(echo "$line" | awk -F'|' '{ split($4, a, "±"); gsub(/ /, "", a[1]); print a[1] }')
+    ose=$(echo "$line" | awk -F'|' '{ split($4, a, "±"); gsub(/ /, "", a[2]); print a[2] }')
+    tps=$(echo "$line" | awk -F'|' '{ gsub(/ /, "", $6); print $6 }')
+    spe=$(echo "$line" | awk -F'|' '{ gsub(/ /, "", $9); print $9 }')
+    otrials=$(echo "$tps * $spe * $runs" | bc -l | xargs printf '%.0f')
+    row "$problem" "ours" "$pair" "$oret" "$ose" "$otrials" "$ocpu" "$orss"
+    ratio_speed[$problem]+="$(echo "($otrials / $ocpu) / ($ctrials / $ccpu)" | bc -l) "
+    ratio_rss[$problem]+="$(echo "$orss / $crss" | bc -l) "
+  done
+done
+echo
+echo "| problem | trials per CPU-second, ours / C++ (min / median / max) | peak RSS, ours / C++ |"
+echo "|---|---|---|"
+for problem in tag rs78; do
+  s=$(echo "${ratio_speed[$problem]}" | tr ' ' '\n' | grep . | sort -g | awk '{ a[NR] = $1 } END { printf "%.2f / %.2f / %.2f", a[1], a[int((NR + 1) / 2)], a[NR] }')
+  m=$(echo "${ratio_rss[$problem]}" | tr ' ' '\n' | grep . | sort -g | awk '{ a[NR] = $1 } END { printf "%.2f–%.2f", a[1], a[NR] }')
+  echo "| $problem | $s | $m |"
+done
+rm -rf "$tmp"
