@@ -393,7 +393,8 @@ mod queries {
 // Handler combinators: any stack of `intervene`, `condition`, `scale` and `block` over a small
 // chain gives a typed error, or the exact answer of a reference interpreter of the handler
 // semantics (messages pass from the innermost handler outward; a blocked site is invisible
-// to the handlers outside the block; `do` without evidence neither draws nor weights).
+// to the handlers outside the block; `do` without evidence neither draws nor weights); a
+// replayed trace or a seeded run is one world, with or without evidence on top.
 
 mod combinators {
     use cardespot::effects::Hide;
@@ -631,6 +632,42 @@ mod combinators {
                 .condition(assignment(&c2))
                 .intervene(assignment(&i2));
             check(model.enumerate(), &layers)?;
+        }
+
+        #[test]
+        fn replay_and_seed_fix_every_latent_site(seed in any::<u64>(), c in pairs()) {
+            // A replayed trace is one world, weighted by its probability (replayed values are
+            // scored, as in Pyro); conditioning on top replaces some of its values. A seeded
+            // run is one world too, a prior draw (unweighted).
+            let (out, trace) = chain().trace(seed).unwrap();
+            let drawn = [out.0, out.1, out.2];
+            let world = |given: &[(usize, bool)]| {
+                let mut received = [false; 3];
+                let mut w = 1.0;
+                for i in 0..3 {
+                    let v = given.iter().find(|(s, _)| *s == i).map_or(drawn[i], |p| p.1);
+                    let p = p_true(i, &received);
+                    w *= if v { p } else { 1.0 - p };
+                    received[i] = v;
+                }
+                ((received[0], received[1], received[2]), w)
+            };
+            let exact = chain().replay(trace.clone()).enumerate().unwrap();
+            let (o, w) = world(&[]);
+            prop_assert_eq!(exact.distribution(), vec![(o, 1.0)]);
+            prop_assert!((exact.evidence() - w).abs() < 1e-15, "{} vs {w}", exact.evidence());
+            let seeded = chain().seed(seed).enumerate().unwrap();
+            prop_assert_eq!(seeded.distribution().len(), 1);
+            prop_assert!((seeded.evidence() - 1.0).abs() < 1e-15);
+            let got = chain().replay(trace).condition(assignment(&c)).enumerate();
+            let (o, w) = world(&c);
+            if w == 0.0 {
+                prop_assert!(matches!(got, Err(Error::ZeroEvidence { .. })), "{got:?}");
+            } else {
+                let got = got.unwrap();
+                prop_assert!((got.evidence() - w).abs() < 1e-12, "{} vs {w}", got.evidence());
+                prop_assert_eq!(got.distribution(), vec![(o, 1.0)]);
+            }
         }
 
         #[test]
