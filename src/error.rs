@@ -177,6 +177,18 @@ pub enum Error {
         /// The site.
         site: String,
     },
+    /// A file could not be read or written.
+    #[error("cannot {action} `{path}`: {message}")]
+    Io {
+        /// `read` or `write`.
+        action: &'static str,
+        /// The file.
+        path: String,
+        /// The kind of failure (not found, permission denied, …).
+        kind: std::io::ErrorKind,
+        /// The operating system's message.
+        message: String,
+    },
     /// A query was given an argument it cannot use (zero particles, a missing site, …).
     #[error("invalid query: {0}")]
     InvalidQuery(String),

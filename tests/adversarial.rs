@@ -940,3 +940,25 @@ fn a_model_without_actions_is_refused_by_both_planners() {
         "{e:?}"
     );
 }
+
+#[test]
+fn a_parameter_file_that_cannot_be_read_is_an_io_error_naming_it() {
+    // Before: I/O failures came back as `InvalidQuery` strings.
+    let e = Params::load("/nonexistent/cardespot/params.json").unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::Io {
+                action: "read",
+                kind: std::io::ErrorKind::NotFound,
+                ref path,
+                ..
+            } if path.ends_with("params.json")
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string().contains("/nonexistent/cardespot/params.json"),
+        "{e}"
+    );
+}

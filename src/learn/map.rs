@@ -265,14 +265,19 @@ fn record_log_lik<M: Model<Var>>(
 /// - a continuous `sample!` site that no record observes ([`Error::UndeclaredParameter`]:
 ///   declare parameters with `param!`);
 /// - divergence: a non-finite loss or gradient ([`Error::Diverged`] naming the parameter);
-/// - bad settings: no data, zero steps, a non-positive learning rate or batch.
+/// - no data ([`Error::InvalidQuery`]); bad settings ([`Error::InvalidConfig`] naming the
+///   setting: zero or too many steps, a batch of 0 or larger than the data, Adam's settings,
+///   a negative or non-finite `rel_tol`).
 pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Result<Fit> {
     let bad = |m: String| Err(Error::InvalidQuery(m));
     if data.distinct() == 0 || data.total() == 0 {
         return bad("the data set is empty (no records, or only groups of count 0)".into());
     }
     if cfg.steps == 0 {
-        return bad("the learner needs at least one step".into());
+        return Err(Error::InvalidConfig {
+            param: "steps",
+            reason: "the learner needs at least one step".into(),
+        });
     }
     if cfg.steps > MAX_STEPS {
         return Err(Error::InvalidConfig {
@@ -286,7 +291,12 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
     }
     cfg.adam.validate()?;
     if cfg.batch == Some(0) {
-        return bad("a mini-batch needs at least one record".into());
+        return Err(Error::InvalidConfig {
+            param: "batch",
+            reason: "a mini-batch needs at least one record (or batch: None for full-batch \
+                     steps)"
+                .into(),
+        });
     }
     if let Some(b) = cfg.batch
         && b as u64 > data.total()

@@ -10,6 +10,15 @@ use crate::effects::{AddrKey, Handler, Model, ModelInfo, Msg};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
+fn io_error(action: &'static str, path: &Path, e: &std::io::Error) -> Error {
+    Error::Io {
+        action,
+        path: path.display().to_string(),
+        kind: e.kind(),
+        message: e.to_string(),
+    }
+}
+
 /// The support of a saved parameter, as written in JSON.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -143,21 +152,19 @@ impl Params {
     /// Saves to a file.
     ///
     /// # Errors
-    /// [`Error::InvalidQuery`] with the I/O error.
+    /// [`Error::Io`] naming the file, or the errors of [`to_json`](Self::to_json).
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_json()?)
-            .map_err(|e| Error::InvalidQuery(format!("cannot write {}: {e}", path.display())))
+        std::fs::write(path, self.to_json()?).map_err(|e| io_error("write", path, &e))
     }
 
     /// Loads from a file.
     ///
     /// # Errors
-    /// [`Error::InvalidQuery`] with the I/O or parse error.
+    /// [`Error::Io`] naming the file, or the errors of [`from_json`](Self::from_json).
     pub fn load(path: impl AsRef<Path>) -> Result<Params> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::InvalidQuery(format!("cannot read {}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| io_error("read", path, &e))?;
         Params::from_json(&text)
     }
 }
