@@ -7,7 +7,7 @@
 #   scripts/compare_cpp.sh DESPOT_SOURCE [TRIALS] [RUNS] [PAIRS]
 #
 # DESPOT_SOURCE is a checkout of https://github.com/AdaCompNUS/despot. The script copies it to
-# $WORK (default /tmp/cardespot-cpp), adds a trial cap to the C++ search (the loop in
+# $WORK (default /tmp/cardespot-cpp; delete it, or set WORK, to rebuild from another source), adds a trial cap to the C++ search (the loop in
 # src/solver/despot.cpp also stops after $DESPOT_MAX_TRIALS trials, and prints each search's
 # trial count to stderr; nothing else changes), builds it with -DCMAKE_BUILD_TYPE=Release (its
 # CMake sets no build type), builds our `benchmarks` example in release mode, and prints, per
@@ -38,15 +38,17 @@ if [ ! -f "$work/.built" ]; then
   }
   grep -q 'DESPOT_MAX_TRIALS' "$f" || { echo "could not patch $f" >&2; exit 1; }
   mkdir -p "$work/build"
-  (cd "$work/build" && cmake -DCMAKE_BUILD_TYPE=Release -DCMAKE_POLICY_VERSION_MINIMUM=3.5 .. >/dev/null 2>&1 \
-    && make -j"$(nproc)" despot_tag despot_rock_sample >/dev/null 2>&1)
+  (cd "$work/build" && cmake -DCMAKE_BUILD_TYPE=Release -DCMAKE_POLICY_VERSION_MINIMUM=3.5 .. >build.log 2>&1 \
+    && make -j"$(nproc)" despot_tag despot_rock_sample >>build.log 2>&1) \
+    || { echo "the C++ build failed: see $work/build/build.log" >&2; exit 1; }
   touch "$work/.built"
 fi
 cpp_tag="$work/build/examples/cpp_models/tag/despot_tag"
 cpp_rs="$work/build/examples/cpp_models/rock_sample/despot_rock_sample"
 
 # 2. Ours.
-(cd "$repo" && cargo build --release --example benchmarks >/dev/null 2>&1)
+(cd "$repo" && cargo build --release --example benchmarks >"$work/ours-build.log" 2>&1) \
+  || { echo "cargo build failed: see $work/ours-build.log" >&2; exit 1; }
 ours="$repo/target/release/examples/benchmarks"
 
 # Runs a command under GNU time: its output in $1.stdout and $1.stderr, and "user system
@@ -78,14 +80,16 @@ for problem in tag rs78; do
     read -r cu cs crss <"$tmp/cpp.time"
     ccpu=$(echo "$cu + $cs" | bc -l)
     ctrials=$(awk '$1 == "trials" { s += $2 } END { print s + 0 }' "$tmp/cpp.stderr")
-    read -r cret cse < <(sed -n 's/^Average total discounted reward (stderr) = \([-0-9.e]*\) (\([-0-9.e]*\)).*/\1 \2/p' "$tmp/cpp.stdout")
+    read -r cret cse < <(sed -n 's/^Average total discounted reward (stderr) = \([-0-9.e]*\) (\([-0-9.e]*\)).*/\1 \2/p' "$tmp/cpp.stdout") \
+      || { echo "no return line in the C++ output:" >&2; tail -5 "$tmp/cpp.stdout" >&2; exit 1; }
     row "$problem" "C++" "$pair" "$cret" "$cse" "$ctrials" "$ccpu" "$crss"
     # Ours: one thread, the same trial budget.
     timed "$tmp/ours" "$ours" --problems "$problem" --trials "$trials" --runs "$runs" --threads 1 --seed "$seed"
     read -r ou os orss <"$tmp/ours.time"
     ocpu=$(echo "$ou + $os" | bc -l)
     # The example's table row: | name | planner | mean ± se | published | trials/step | time | max | steps/episode | ...
-    line=$(grep -E '^\| (Tag|RockSample\(7,8\)) \| AR-DESPOT' "$tmp/ours.stdout" | head -1)
+    line=$(grep -E '^\| (Tag|RockSample\(7,8\)) \| AR-DESPOT' "$tmp/ours.stdout" | head -1) \
+      || { echo "no result row in our output:" >&2; tail -5 "$tmp/ours.stderr" >&2; exit 1; }
     oret=$(echo "$line" | awk -F'|' '{ split($4, a, "±"); gsub(/ /, "", a[1]); print a[1] }')
     ose=$(echo "$line" | awk -F'|' '{ split($4, a, "±"); gsub(/ /, "", a[2]); print a[2] }')
     tps=$(echo "$line" | awk -F'|' '{ gsub(/ /, "", $6); print $6 }')

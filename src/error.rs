@@ -153,10 +153,10 @@ pub enum Error {
         /// How to get within it.
         hint: &'static str,
     },
-    /// A model with fitted parameters reached a continuous latent site the parameter set has
-    /// no value for.
+    /// A model with fitted parameters reached a declared parameter the parameter set has no
+    /// value for.
     #[error(
-        "site `{site}` is a continuous latent site, but the parameter set has no value for it, \
+        "site `{site}` is a parameter of the model, but the parameter set has no value for it, \
          so it would be drawn from its prior: fit it, add it to the parameter file, or condition \
          or intervene on it"
     )]

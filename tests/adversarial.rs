@@ -962,3 +962,72 @@ fn a_parameter_file_that_cannot_be_read_is_an_io_error_naming_it() {
         "{e}"
     );
 }
+
+/// Rain with probability 0.3; a rain gauge reads N(rain ? 1 : 0, σ).
+#[model]
+fn rain_gauge(reading: f64, sigma: f64) -> bool {
+    let rain = sample!(Bernoulli::new(0.3)?);
+    let level = if rain { 1.0 } else { 0.0 };
+    observe!("r" => Normal::new(level, sigma)?, reading);
+    rain
+}
+
+#[test]
+fn an_estimated_probability_never_leaves_the_unit_interval() {
+    // Found by tests/adversarial_props.rs: the normalised weights of the matching particles
+    // summed to 1.0000000000000002.
+    let opts = ImportanceOptions {
+        particles: 31,
+        seed: 1_842_789_035_552_494_144,
+        max_sites: 2,
+        ..ImportanceOptions::default()
+    };
+    let q = importance_with(&rain_gauge(3.0335494813528916, 0.11265800378393918), opts).unwrap();
+    let p = q.probability(|r| *r);
+    assert!((0.0..=1.0).contains(&p.mean), "{p:?}");
+    assert!(p.mean > 1.0 - 1e-12, "{p:?}");
+}
+
+/// A fitted parameter and an ordinary per-record continuous site.
+#[model]
+fn noisy_reading() -> f64 {
+    let p = param!(prior = Beta::new(2.0, 2.0)?);
+    let x = sample!(Normal::new(p, 1.0)?);
+    x
+}
+
+#[test]
+fn fitted_parameters_leave_ordinary_continuous_sites_to_run() {
+    // Only declared parameters must be in the file: `x` is drawn as usual, E[x] = p = 0.3
+    // (1,000 particles: standard error 1/√1000 ≈ 0.032).
+    let params = Params {
+        model: "noisy_reading".into(),
+        params: vec![FittedParam {
+            site: "p".into(),
+            support: SupportKind::Interval {
+                low: 0.0,
+                high: 1.0,
+            },
+            value: vec![0.3],
+        }],
+    };
+    let q = WithParams::new(noisy_reading(), &params)
+        .unwrap()
+        .importance(1000, 5)
+        .unwrap();
+    let m = q.expectation(|x| *x);
+    assert!((m.mean - 0.3).abs() < 4.0 / 1000f64.sqrt(), "{m:?}");
+    // Without the parameter, the declared site is the one refused.
+    let none = Params {
+        model: "noisy_reading".into(),
+        params: vec![],
+    };
+    let e = WithParams::new(noisy_reading(), &none)
+        .unwrap()
+        .importance(10, 5)
+        .unwrap_err();
+    assert!(
+        matches!(e, Error::MissingParameter { ref site } if site == "p"),
+        "{e:?}"
+    );
+}

@@ -11,6 +11,7 @@ use cardespot::nalgebra::{Matrix2, Vector2};
 use cardespot::rng::stream;
 use cardespot::{Error, Result};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// Ordinary values, boundaries and the values users get wrong.
 fn extreme() -> impl Strategy<Value = f64> {
@@ -59,7 +60,7 @@ fn check<D: Distribution<f64>>(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 400, rng_seed: RngSeed::Fixed(0xCA5E), ..ProptestConfig::default() })]
 
     #[test]
     fn scalar_distributions(a in extreme(), b in extreme(), x in extreme()) {
@@ -107,6 +108,7 @@ mod planners {
     use cardespot::pomdp::{ParticleBelief, Planner, Pomdp};
     use cardespot::{Error, Result};
     use proptest::prelude::*;
+    use proptest::test_runner::RngSeed;
 
     fn size() -> impl Strategy<Value = usize> {
         prop_oneof![
@@ -178,7 +180,7 @@ mod planners {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 200, rng_seed: RngSeed::Fixed(0xCA5E), ..ProptestConfig::default() })]
 
         #[test]
         fn despot_settings(k in size(), d in size(), lambda in real(), xi in real(),
@@ -234,6 +236,7 @@ mod learner {
     use cardespot::learn::{AdamConfig, Dataset, MapConfig, Var, fit_map};
     use cardespot::prelude::*;
     use proptest::prelude::*;
+    use proptest::test_runner::RngSeed;
 
     #[model]
     fn coin<R: Real>() -> bool {
@@ -280,7 +283,7 @@ mod learner {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 200, rng_seed: RngSeed::Fixed(0xCA5E), ..ProptestConfig::default() })]
 
         fn map_settings(steps in size(), batch in prop::option::of(size()), tol in prop::option::of(real()),
                         lr in real(), b1 in real(), b2 in real(), eps in real(), paths in size()) {
@@ -320,6 +323,7 @@ mod queries {
     use cardespot::infer::{ImportanceOptions, importance_with};
     use cardespot::prelude::*;
     use proptest::prelude::*;
+    use proptest::test_runner::RngSeed;
 
     /// Rain with probability 0.3; a rain gauge reads N(rain ? 1 : 0, σ).
     #[model]
@@ -356,7 +360,7 @@ mod queries {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 300, rng_seed: RngSeed::Fixed(0xCA5E), ..ProptestConfig::default() })]
 
         #[test]
         fn evidence_of_any_value(reading in real(), sigma in real(), particles in 0usize..300,
@@ -400,6 +404,7 @@ mod combinators {
     use cardespot::effects::Hide;
     use cardespot::prelude::*;
     use proptest::prelude::*;
+    use proptest::test_runner::RngSeed;
 
     const SITES: [&str; 3] = ["a", "b", "c"];
 
@@ -611,7 +616,7 @@ mod combinators {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 400, rng_seed: RngSeed::Fixed(0xCA5E), ..ProptestConfig::default() })]
 
         #[test]
         fn do_condition_scale_block(i1 in pairs(), c1 in pairs(), f in factor(), hide in hidden(),
@@ -699,6 +704,7 @@ mod parameter_files {
     use cardespot::learn::{FittedParam, Params, SupportKind, WithParams};
     use cardespot::prelude::*;
     use proptest::prelude::*;
+    use proptest::test_runner::RngSeed;
 
     #[model]
     fn weighted_coin() -> bool {
@@ -791,7 +797,7 @@ mod parameter_files {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 400, rng_seed: RngSeed::Fixed(0xCA5E), ..ProptestConfig::default() })]
 
         #[test]
         fn any_parameter_file(model in model_name(), entries in prop_oneof![

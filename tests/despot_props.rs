@@ -8,6 +8,7 @@ use cardespot::planner::{
 use cardespot::pomdp::{FinitePomdp, ParticleBelief, Pomdp, Step, Transition, ValuedAction};
 use cardespot::rng::SiteRng;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use rand::RngExt;
 
 /// A random tabular POMDP.
@@ -177,7 +178,7 @@ where
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, rng_seed: RngSeed::Fixed(0xCA5E), ..ProptestConfig::default() })]
 
     #[test]
     fn lower_never_exceeds_upper(

@@ -47,7 +47,7 @@ impl<R: Real> Param<R> {
             Support::Interval { low, high } if low < init && init < high => {}
             Support::Simplex(_) => {
                 return Err(bad(
-                    "a simplex parameter needs a Dirichlet-prior site: sample!(Dirichlet::symmetric(k, 1.0)?)"
+                    "a simplex parameter needs a Dirichlet prior: param!(prior = Dirichlet::symmetric(k, 1.0)?)"
                         .into(),
                 ));
             }

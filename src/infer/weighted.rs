@@ -175,8 +175,11 @@ impl<O> Weighted<O> {
         }
     }
 
+    /// The weight of the outputs satisfying `pred`, kept in [0, 1] (a sum of normalised weights
+    /// can round to 1 + 2⁻⁵²), and its standard error.
     pub fn probability(&self, pred: impl Fn(&O) -> bool) -> (f64, f64) {
-        self.expectation(|o| if pred(o) { 1.0 } else { 0.0 })
+        let (mean, se) = self.expectation(|o| if pred(o) { 1.0 } else { 0.0 });
+        (mean.clamp(0.0, 1.0), se)
     }
 
     /// The weighted mean of `f` and the self-normalised importance-sampling standard error.

@@ -1,4 +1,4 @@
-//! The MAP learner: point estimates of a model's continuous latent sites (Pyro's `AutoDelta`),
+//! The MAP learner: point estimates of a model's declared parameters (Pyro's `AutoDelta`),
 //! fitted by Adam on log p(θ) + Σᵢ log p(xᵢ | θ), with the discrete sites a record leaves
 //! unobserved summed out by enumeration (Pyro's `TraceEnum_ELBO`).
 //!

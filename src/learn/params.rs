@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::dist::{Distribution, Support};
-use crate::effects::{AddrKey, Handler, Model, ModelInfo, Msg};
+use crate::effects::{AddrKey, Handler, Model, ModelInfo, Msg, SiteKind};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
@@ -95,7 +95,7 @@ pub struct FittedParam {
     pub value: Vec<f64>,
 }
 
-/// A set of fitted parameters (point estimates of a model's continuous latent sites).
+/// A set of fitted parameters (point estimates of a model's declared parameters, `param!`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
@@ -193,9 +193,9 @@ fn example_address(name: &str, arity: u8) -> String {
 impl<M: ModelInfo> WithParams<M> {
     /// Plugs `params` into `model`.
     ///
-    /// When a query runs, a parameter's support must be its site's, and a continuous latent
-    /// site that the set has no value for, and that nothing else fixes (conditioning, `do`),
-    /// is [`Error::MissingParameter`] rather than a silent draw from its prior.
+    /// When a query runs, a parameter's support must be its site's, and a declared parameter
+    /// (`param!`) that the set has no value for, and that nothing else fixes (conditioning,
+    /// `do`), is [`Error::MissingParameter`] rather than a silent draw from its prior.
     ///
     /// # Errors
     /// [`Error::BadAddress`] for a malformed address in `params`, [`Error::UnknownSite`] for one
@@ -267,8 +267,13 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
             return self.next.sample(msg);
         };
         let Some(i) = self.keys.iter().position(|(k, _, _)| k.matches(&msg.addr)) else {
-            // Not in the set: fine if something further out fixes the site (evidence, `do`),
-            // an error if it would be drawn from its prior (or enumerated over its support).
+            // Not in the set. An ordinary continuous site (a per-record latent, noise) runs as
+            // usual. A declared parameter is fine if something further out fixes it (evidence,
+            // `do`), an error if it would be drawn from its prior (or enumerated over its
+            // support).
+            if msg.addr.site.kind != SiteKind::Param {
+                return self.next.sample(msg);
+            }
             match self.next.sample(msg) {
                 Err(Error::InfiniteSupport { site, .. }) => {
                     return Err(Error::MissingParameter { site });

@@ -217,7 +217,11 @@ impl RockSample {
     #[inline]
     pub fn check_accuracy(&self, x: u8, y: u8, rock: usize) -> f64 {
         // Tabulated at construction; computed when `half_efficiency` has been changed since.
-        if self.half_efficiency.to_bits() == self.accuracy_d0.to_bits() {
+        if self.half_efficiency.to_bits() == self.accuracy_d0.to_bits()
+            && x < self.size
+            && y < self.size
+            && rock < self.rocks.len()
+        {
             let cell = y as usize * self.size as usize + x as usize;
             if let Some(p) = self.accuracy.get(cell * self.rocks.len() + rock) {
                 return *p;

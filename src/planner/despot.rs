@@ -267,7 +267,10 @@ where
     ///
     /// # Errors
     /// [`Error::NonFiniteReward`] when the model's step returns a NaN or infinite reward,
-    /// [`Error::NonFiniteBound`] when a bound does, and bound errors.
+    /// [`Error::NonFiniteBound`] when a bound does, [`Error::CrossedBounds`] with
+    /// [`CrossedBounds::Refuse`], [`Error::InvalidConfig`] for a model without actions, with a
+    /// discount outside (0, 1), or whose K states would not fit `memory_limit`, and bound
+    /// errors.
     pub fn search(
         &mut self,
         model: &P,

@@ -35,7 +35,7 @@ pub(crate) struct ScenarioStreams {
 impl ScenarioStreams {
     /// The depths of `k` scenarios searched to `depth` that the table holds.
     fn table_depth(k: usize, depth: usize) -> usize {
-        let per_depth = k.max(1) * std::mem::size_of::<SiteRng>();
+        let per_depth = k.max(1).saturating_mul(std::mem::size_of::<SiteRng>());
         depth.min(TABLE_BYTES / per_depth)
     }
 
