@@ -113,15 +113,37 @@ impl SiteMacro {
     }
 }
 
-/// `prior = DIST` (the argument of `param!(prior = DIST)`): the prior's expression.
-fn prior_of(e: &Expr) -> Option<&Expr> {
-    match e {
-        Expr::Assign(a) => match &*a.left {
-            Expr::Path(p) if p.qself.is_none() && p.path.is_ident("prior") => Some(&a.right),
-            _ => None,
-        },
-        _ => None,
+/// The arguments of `param!`: `param!(prior = DIST)`, a parameter with a prior (drawn from it
+/// outside learning); `param!(init)` or `param!(init, support)`, a site whose distribution is
+/// `Param`. Addresses as in `sample!`.
+fn param_args(mac: &syn::Macro) -> syn::Result<SiteArgs> {
+    match mac.parse_body::<SampleArgs>() {
+        Ok(SampleArgs(mut a)) => {
+            a.dist = match a.dist {
+                Expr::Assign(assign) if is_prior(&assign.left) => *assign.right,
+                init => syn::parse_quote_spanned! {init.span()=>
+                    ::cardespot::dist::Param::real(#init)?
+                },
+            };
+            Ok(a)
+        }
+        Err(single) => mac
+            .parse_body::<ObserveArgs>()
+            .map(|ObserveArgs(mut a)| {
+                let init = a.dist;
+                let support = a.value.take();
+                a.dist = syn::parse_quote_spanned! {init.span()=>
+                    ::cardespot::dist::Param::new(#init, #support)?
+                };
+                a
+            })
+            .map_err(|_| single),
     }
+}
+
+/// Whether `e` is the word `prior` (the left of `param!(prior = DIST)`).
+fn is_prior(e: &Expr) -> bool {
+    matches!(e, Expr::Path(p) if p.qself.is_none() && p.path.is_ident("prior"))
 }
 
 fn simple_binding(pat: &Pat) -> Option<&syn::PatIdent> {
@@ -154,35 +176,7 @@ impl Rewriter {
         let parsed: syn::Result<SiteArgs> = if observe {
             mac.parse_body::<ObserveArgs>().map(|a| a.0)
         } else if kind == SiteMacro::Param {
-            // `param!(prior = DIST)`: a parameter with a prior, drawn from it outside learning.
-            // `param!(init)` / `param!(init, support)`: a site whose distribution is `Param`.
-            match mac.parse_body::<SampleArgs>().map(|a| a.0) {
-                Ok(mut a) if prior_of(&a.dist).is_some() => {
-                    a.dist = prior_of(&a.dist).cloned().unwrap_or_else(|| a.dist.clone());
-                    Ok(a)
-                }
-                _ => mac
-                    .parse_body::<ObserveArgs>()
-                    .map(|a| {
-                        let mut a = a.0;
-                        let init = a.dist;
-                        let support = a.value.take();
-                        a.dist = syn::parse_quote_spanned! {init.span()=>
-                            ::cardespot::dist::Param::new(#init, #support)?
-                        };
-                        a
-                    })
-                    .or_else(|_| {
-                        mac.parse_body::<SampleArgs>().map(|a| {
-                            let mut a = a.0;
-                            let init = a.dist;
-                            a.dist = syn::parse_quote_spanned! {init.span()=>
-                                ::cardespot::dist::Param::real(#init)?
-                            };
-                            a
-                        })
-                    }),
-            }
+            param_args(mac)
         } else {
             mac.parse_body::<SampleArgs>().map(|a| a.0)
         };

@@ -269,9 +269,10 @@ fn record_log_lik<M: Model<Var>>(
 ///   setting: zero or too many steps, a batch of 0 or larger than the data, Adam's settings,
 ///   a negative or non-finite `rel_tol`).
 pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Result<Fit> {
-    let bad = |m: String| Err(Error::InvalidQuery(m));
     if data.distinct() == 0 || data.total() == 0 {
-        return bad("the data set is empty (no records, or only groups of count 0)".into());
+        return Err(Error::InvalidQuery(
+            "the data set is empty (no records, or only groups of count 0)".into(),
+        ));
     }
     if cfg.steps == 0 {
         return Err(Error::InvalidConfig {

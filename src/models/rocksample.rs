@@ -223,9 +223,7 @@ impl RockSample {
             && rock < self.rocks.len()
         {
             let cell = y as usize * self.size as usize + x as usize;
-            if let Some(p) = self.accuracy.get(cell * self.rocks.len() + rock) {
-                return *p;
-            }
+            return self.accuracy[cell * self.rocks.len() + rock];
         }
         self.accuracy_from(x, y, rock)
     }

@@ -67,11 +67,9 @@ impl ScenarioStreams {
     pub fn get(&self, scenario: u32, depth: usize) -> SiteRng {
         let i = scenario as usize;
         let k = self.prefixes.len();
-        if depth < self.table_depth
-            && i < k
-            && let Some(r) = self.table.get(depth * k + i)
-        {
-            return r.clone();
+        if depth < self.table_depth && i < k {
+            // depth · k + i < table_depth · k, the table's length.
+            return self.table[depth * k + i].clone();
         }
         let prefix = match self.prefixes.get(i) {
             Some(p) => *p,
