@@ -24,8 +24,8 @@ use std::time::Instant;
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::planner::group::Grouper;
 use crate::planner::scenarios::ScenarioStreams;
+use crate::planner::step::ParticleStepper;
 use crate::pomdp::{FinitePomdp, MdpSolution, Pomdp, ValuedAction};
 use crate::rng::{SiteRng, derive_seed, stream};
 
@@ -224,27 +224,6 @@ pub trait UpperBound<P: Pomdp> {
         ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<f64>;
-}
-
-/// One step of the model, with a non-finite reward turned into [`Error::NonFiniteReward`]
-/// naming the action and depth.
-#[inline]
-pub(crate) fn checked_step<P: Pomdp>(
-    model: &P,
-    s: &P::State,
-    a: usize,
-    rng: &mut SiteRng,
-    depth: usize,
-) -> Result<crate::pomdp::Step<P::State, P::Obs>> {
-    let out = model.step(s, a, rng)?;
-    if !out.reward.is_finite() {
-        return Err(Error::NonFiniteReward {
-            action: a,
-            depth,
-            reward: out.reward,
-        });
-    }
-    Ok(out)
 }
 
 /// `best_worst_action().value / (1 − γ)` per particle: the return of repeating the action
@@ -547,10 +526,7 @@ pub struct DefaultPolicyLowerBound<Pol, S, O> {
     next_states: Vec<S>,
     next_ids: Vec<u32>,
     next_groups: Vec<Group>,
-    step_states: Vec<S>,
-    step_ids: Vec<u32>,
-    step_obs: Vec<O>,
-    grouper: Grouper<O>,
+    stepper: ParticleStepper<S, O>,
 }
 
 impl<Pol, S, O> DefaultPolicyLowerBound<Pol, S, O> {
@@ -565,10 +541,7 @@ impl<Pol, S, O> DefaultPolicyLowerBound<Pol, S, O> {
             next_states: Vec::new(),
             next_ids: Vec::new(),
             next_groups: Vec::new(),
-            step_states: Vec::new(),
-            step_ids: Vec::new(),
-            step_obs: Vec::new(),
-            grouper: Grouper::default(),
+            stepper: ParticleStepper::default(),
         }
     }
 }
@@ -628,56 +601,25 @@ where
                 )?;
                 crate::pomdp::check_action(model, a)?;
                 first_action.get_or_insert(a);
-                self.step_states.clear();
-                self.step_ids.clear();
-                self.step_obs.clear();
-                let mut rsum = 0.0;
-                let mut same = true;
-                for k in range {
-                    let id = self.cur_ids[k];
-                    let out = checked_step(
-                        model,
-                        &self.cur_states[k],
-                        a,
-                        &mut ctx.stream(id, depth),
-                        depth,
-                    )?;
-                    rsum += out.reward;
-                    if !out.terminal {
-                        same &= self.step_obs.first().is_none_or(|o| *o == out.obs);
-                        self.step_states.push(out.next);
-                        self.step_ids.push(id);
-                        self.step_obs.push(out.obs);
-                    }
-                }
+                let rsum = self.stepper.step(
+                    model,
+                    &self.cur_states[range.clone()],
+                    &self.cur_ids[range],
+                    a,
+                    depth,
+                    |id| ctx.stream(id, depth),
+                )?;
                 value += disc * w * rsum;
-                if same {
-                    // One observation: the survivors stay one group, moved without regrouping.
-                    if !self.step_states.is_empty() {
-                        let start = crate::cast::id32(self.next_states.len());
-                        self.next_states.append(&mut self.step_states);
-                        self.next_ids.append(&mut self.step_ids);
-                        self.next_groups.push(Group {
-                            start,
-                            len: crate::cast::id32(self.next_states.len()) - start,
+                let (next_groups, mut start) = (&mut self.next_groups, self.next_states.len());
+                self.stepper
+                    .split_into(&mut self.next_states, &mut self.next_ids, |_, len| {
+                        next_groups.push(Group {
+                            start: crate::cast::id32(start),
+                            len,
                             last: Some(a),
                         });
-                    }
-                    continue;
-                }
-                self.grouper.group(&self.step_obs);
-                for g in 0..self.grouper.len() {
-                    let start = crate::cast::id32(self.next_states.len());
-                    for &i in self.grouper.members(g) {
-                        self.next_states.push(self.step_states[i as usize].clone());
-                        self.next_ids.push(self.step_ids[i as usize]);
-                    }
-                    self.next_groups.push(Group {
-                        start,
-                        len: crate::cast::id32(self.next_states.len()) - start,
-                        last: Some(a),
+                        start += len as usize;
                     });
-                }
             }
             std::mem::swap(&mut self.cur_states, &mut self.next_states);
             std::mem::swap(&mut self.cur_ids, &mut self.next_ids);

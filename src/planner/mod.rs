@@ -80,6 +80,7 @@ mod despot;
 mod group;
 mod pomcp;
 mod scenarios;
+mod step;
 
 pub use bounds::{
     BoundCtx, DefaultPolicyLowerBound, LazyRng, LowerBound, MdpUpperBound, ModeMdpPolicy,

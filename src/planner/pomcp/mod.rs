@@ -34,7 +34,8 @@ use std::time::{Duration, Instant};
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::planner::bounds::{LazyRng, ModelPolicy, RolloutPolicy, checked_step};
+use crate::planner::bounds::{LazyRng, ModelPolicy, RolloutPolicy};
+use crate::planner::step::checked_step;
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp, check_action, legal_actions_into};
 use crate::rng::{SiteRng, stream};
 

@@ -1,0 +1,194 @@
+//! The anytime regularised DESPOT planner, in rooms: [`tree`] (the arena of nodes and the
+//! updates that need no model: backup, blockers, gap closing), [`search`] (trials, expansion,
+//! bounds, the root action) and [`inspect`] (the last tree as node views or Graphviz DOT).
+//! The scenarios' streams are `planner::scenarios`, the step-and-group of a node's particles
+//! `planner::step`, both shared with the rollouts of `planner::bounds`.
+
+mod inspect;
+mod search;
+mod tree;
+
+use std::time::{Duration, Instant};
+
+pub use inspect::NodeView;
+
+use crate::error::Result;
+use crate::planner::bounds::{LowerBound, UpperBound};
+use crate::planner::config::DespotConfig;
+use crate::planner::scenarios::ScenarioStreams;
+use crate::planner::step::ParticleStepper;
+use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp};
+use crate::rng::derive_seed;
+use tree::Tree;
+
+/// What one search did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchStats {
+    /// The action chosen.
+    pub action: usize,
+    /// Whether it is the root's default-policy action (the root was never expanded, or no
+    /// action's lower bound beat the default policy's).
+    pub used_default: bool,
+    /// Trials run.
+    pub trials: u64,
+    /// Belief nodes in the tree.
+    pub vnodes: usize,
+    /// Action nodes in the tree.
+    pub qnodes: usize,
+    /// The deepest node a trial ended at.
+    pub max_trial_depth: usize,
+    /// The deepest node in the tree.
+    pub tree_depth: usize,
+    /// Wall time of the whole search.
+    pub elapsed: Duration,
+    /// The root's lower bound l(b₀) (regularised, weighted: the value estimate).
+    pub root_lower: f64,
+    /// The root's upper bound μ(b₀).
+    pub root_upper: f64,
+    /// The root's default-policy value l₀(b₀).
+    pub root_default: f64,
+    /// The lower bound of the chosen action's node (or l₀ when the default is used).
+    pub action_lower: f64,
+    /// Belief nodes whose upper bound came out below their default-policy lower bound (before
+    /// the regularisation λ), and was raised to it as the C++ code does. A few are normal with
+    /// sampled scenarios (a lucky rollout can beat an expected bound); at the root, or in most
+    /// nodes, they say the upper bound is not one, and the search is then only the default
+    /// policy. [`CrossedBounds::Refuse`](crate::planner::CrossedBounds::Refuse) makes the first one an error instead.
+    pub bounds_crossed: usize,
+}
+
+/// The AR-DESPOT planner, generic over the model and both bounds (statically dispatched).
+///
+/// The tree lives in an arena (`Vec`s of nodes, and one `Vec` of particle states and one of
+/// scenario indices that nodes slice into) reused from search to search: after warm-up a
+/// search allocates only when the tree outgrows every earlier one.
+///
+/// ```
+/// use cardespot::models::tiger::Tiger;
+/// use cardespot::planner::{Budget, Despot, DespotConfig, MdpUpperBound, RandomPolicy,
+///     DefaultPolicyLowerBound};
+/// use cardespot::pomdp::{ParticleBelief, Pomdp};
+///
+/// let tiger = Tiger::default();
+/// let cfg = DespotConfig { budget: Budget::Trials(200), ..DespotConfig::default() };
+/// let mut planner = Despot::new(
+///     cfg,
+///     DefaultPolicyLowerBound::new(RandomPolicy),
+///     MdpUpperBound::new(&tiger)?,
+/// )?;
+/// let belief = ParticleBelief::from_weighted(tiger.initial_belief())?;
+/// let stats = planner.search(&tiger, &belief, 7)?;
+/// assert_eq!(stats.action, Tiger::LISTEN); // at an even belief, listen first
+/// assert!(stats.root_lower <= stats.root_upper);
+/// # Ok::<(), cardespot::Error>(())
+/// ```
+#[derive(Debug)]
+pub struct Despot<P: Pomdp, L, U> {
+    config: DespotConfig,
+    lower: L,
+    upper: U,
+    tree: Tree<P::Obs>,
+    /// The particle arena: the states of materialised belief nodes, each a slice.
+    states: Vec<P::State>,
+    /// The scenario index of each particle in `states`.
+    ids: Vec<u32>,
+    /// The K states drawn from the belief at the start of a search.
+    sample: Vec<P::State>,
+    /// Steps a node's particles with one action and splits them by observation.
+    stepper: ParticleStepper<P::State, P::Obs>,
+    /// The particles of the children being created, while their bounds are computed.
+    child_states: Vec<P::State>,
+    child_ids: Vec<u32>,
+    /// The legal actions of the node being expanded.
+    legal: Vec<usize>,
+    /// γ^d for d = 0..=D, for the discount `discount` of the model last searched.
+    discounts: Vec<f64>,
+    discount: f64,
+    /// The scenarios' streams, prepared at each search.
+    streams: ScenarioStreams,
+    seed: u64,
+    /// The seed of the rollout policies' streams, derived from `seed` once per search.
+    policy_seed: u64,
+    deadline: Option<Instant>,
+    last: Option<SearchStats>,
+    /// Nodes of this search whose bounds crossed (see [`SearchStats::bounds_crossed`]).
+    crossed: usize,
+}
+
+impl<P, L, U> Despot<P, L, U>
+where
+    P: Pomdp,
+    L: LowerBound<P>,
+    U: UpperBound<P>,
+{
+    /// A planner with `config` and the two bounds.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`](crate::Error::InvalidConfig) from [`DespotConfig::validate`].
+    pub fn new(config: DespotConfig, lower: L, upper: U) -> Result<Self> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            lower,
+            upper,
+            tree: Tree::default(),
+            states: Vec::new(),
+            ids: Vec::new(),
+            sample: Vec::new(),
+            stepper: ParticleStepper::default(),
+            child_states: Vec::new(),
+            child_ids: Vec::new(),
+            legal: Vec::new(),
+            discounts: Vec::new(),
+            discount: f64::NAN,
+            streams: ScenarioStreams::default(),
+            seed: 0,
+            policy_seed: crate::planner::bounds::policy_seed(0),
+            deadline: None,
+            last: None,
+            crossed: 0,
+        })
+    }
+
+    /// [`new`](Self::new) with the model's type given by a value, so that no type annotation
+    /// is needed where the planner is built apart from its first search:
+    /// `Despot::for_model(&model, config, lower, upper)`.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new).
+    pub fn for_model(model: &P, config: DespotConfig, lower: L, upper: U) -> Result<Self> {
+        let _ = model;
+        Self::new(config, lower, upper)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DespotConfig {
+        &self.config
+    }
+
+    /// The statistics of the last search.
+    pub fn last_stats(&self) -> Option<&SearchStats> {
+        self.last.as_ref()
+    }
+}
+
+impl<P, L, U> Planner<P> for Despot<P, L, U>
+where
+    P: Pomdp,
+    L: LowerBound<P>,
+    U: UpperBound<P>,
+{
+    fn plan(
+        &mut self,
+        model: &P,
+        belief: &ParticleBelief<P::State>,
+        seed: u64,
+    ) -> Result<PlanInfo> {
+        let s = self.search(model, belief, derive_seed(seed, 0, 0))?;
+        Ok(PlanInfo {
+            action: s.action,
+            trials: s.trials,
+            elapsed: s.elapsed,
+        })
+    }
+}
