@@ -11,15 +11,13 @@ use crate::causal::run::{ActionMode, Ran, sample_step, sample_twin};
 use crate::causal::semantics::{Counterfactual, Markov, ReflexObs, ReflexState, Semantics};
 use crate::error::{Error, Result};
 use crate::pomdp::{Pomdp, Step, ValuedAction, check_action};
+use crate::rng::keys::{CAUSAL_PROBE, CAUSAL_REFLEXES as REFLEX_STREAM};
 use crate::rng::{SiteRng, stream};
 use crate::value::Category;
 
 /// The default number of runs a sampled observational or counterfactual step tries before it
 /// treats the action as never taken (see [`SampledPomdp::with_max_tries`]).
 pub const DEFAULT_MAX_TRIES: usize = 1_000;
-
-/// Key of the streams that draw the initial reflexes of a sampled counterfactual model.
-const REFLEX_STREAM: u64 = 0x5245_464c;
 
 /// The least number of particles of a sampled counterfactual model's initial belief.
 pub const REFLEX_DRAWS: usize = 256;
@@ -101,7 +99,7 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
         // visited or a model error shows now, not in the middle of a search.
         let s0 = &problem.initial()[0].0;
         for a in 0..model.n_actions {
-            let mut rng = stream(0x5052_4f42, a as u64, 0);
+            let mut rng = stream(CAUSAL_PROBE, a as u64, 0);
             match sample_step(
                 &model.problem,
                 &model.sites,

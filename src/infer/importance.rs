@@ -129,7 +129,7 @@ pub fn importance_with<M: Model<f64>>(
     )?;
     model.begin_query();
     let mut sampler = Sampler::<SiteRng, f64>::new(
-        SiteRng::seed_from_u64(derive_seed(opts.seed, 0x15, 0)),
+        SiteRng::seed_from_u64(derive_seed(opts.seed, crate::rng::keys::IMPORTANCE, 0)),
         false,
     );
     sampler.max_sites = opts.max_sites;

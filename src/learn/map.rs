@@ -391,7 +391,7 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
             }
             Some(b) => {
                 counts.iter_mut().for_each(|c| *c = 0);
-                let mut rng = stream(cfg.seed, 0x6d62, step as u64);
+                let mut rng = stream(cfg.seed, crate::rng::keys::MAP_MINIBATCH, step as u64);
                 for _ in 0..b {
                     let r = rng.random_range(0..n_total);
                     let g = cumulative.partition_point(|c| *c <= r);

@@ -29,13 +29,10 @@ use crate::planner::step::ParticleStepper;
 use crate::pomdp::{FinitePomdp, MdpSolution, Pomdp, ValuedAction};
 use crate::rng::{SiteRng, derive_seed, stream};
 
-/// Key mixed into the seed of the streams rollout policies may draw from.
-const POLICY_STREAM: u64 = 0x504f_4c49_4359;
-
 /// The seed of the policy streams of a search seeded `seed`.
 #[inline]
 pub(crate) fn policy_seed(seed: u64) -> u64 {
-    derive_seed(seed, POLICY_STREAM, 0)
+    derive_seed(seed, crate::rng::keys::DESPOT_POLICY, 0)
 }
 
 /// What a bound knows about the node it evaluates.

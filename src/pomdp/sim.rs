@@ -25,12 +25,7 @@ use crate::pomdp::model::check_action;
 use crate::pomdp::planning::Planner;
 use crate::rng::{derive_seed, stable_hash, stream};
 
-const EPISODE: u64 = 0x45_50_49;
-const WORLD_START: u64 = 0;
-const WORLD_STEP: u64 = 1;
-const PLANNER: u64 = 2;
-const UPDATER: u64 = 3;
-const HISTORY: u64 = 0x48_49_53;
+use crate::rng::keys::{EPISODE, HISTORY, PLANNER, UPDATER, WORLD_START, WORLD_STEP};
 
 /// How the planner's seed of each step is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -73,7 +73,7 @@ where
                 .search(
                     model,
                     &belief,
-                    crate::rng::derive_seed(seed, 0x70, i as u64),
+                    crate::rng::derive_seed(seed, crate::rng::keys::GRIDWORLD_DATASETS, i as u64),
                 )?
                 .action)
         })

@@ -85,8 +85,11 @@ pub fn generate(world: &Grid, n: usize, uc_share: f64, seed: u64) -> Result<Data
     data.reserve(n);
     let (infl, _) = cells(world);
     let others: Vec<Pos> = world.cells().filter(|c| !world.is_influenced(*c)).collect();
-    let mut rng = stream(seed, 0x6461, 0);
-    let mut sampler = crate::effects::Sampler::<_, f64>::new(stream(seed, 0x6461, 1), false);
+    let mut rng = stream(seed, crate::rng::keys::GRIDWORLD_DATA, 0);
+    let mut sampler = crate::effects::Sampler::<_, f64>::new(
+        stream(seed, crate::rng::keys::GRIDWORLD_DATA, 1),
+        false,
+    );
     let mut trace = crate::effects::Trace::with_capacity(4);
     for _ in 0..n {
         let uc = rng.random::<f64>() < uc_share;

@@ -216,7 +216,7 @@ impl LaserTag {
                 ),
             ));
         }
-        let mut rng = crate::rng::stream(seed, 0x4c54, 0);
+        let mut rng = crate::rng::stream(seed, crate::rng::keys::LASER_TAG_MAP, 0);
         let mut grid = vec![b'.'; cells];
         let mut placed = 0;
         while placed < obstacles {

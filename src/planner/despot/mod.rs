@@ -184,7 +184,11 @@ where
         belief: &ParticleBelief<P::State>,
         seed: u64,
     ) -> Result<PlanInfo> {
-        let s = self.search(model, belief, derive_seed(seed, 0, 0))?;
+        let s = self.search(
+            model,
+            belief,
+            derive_seed(seed, crate::rng::keys::DESPOT_PLAN, 0),
+        )?;
         Ok(PlanInfo {
             action: s.action,
             trials: s.trials,

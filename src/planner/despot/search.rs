@@ -12,10 +12,8 @@ use crate::planner::config::{Budget, CrossedBounds};
 use crate::planner::despot::tree::{BeliefId, Tree};
 use crate::planner::despot::{Despot, SearchStats};
 use crate::pomdp::{ParticleBelief, Pomdp, legal_actions_into, legal_in_all};
+use crate::rng::keys::DESPOT_SCENARIOS;
 use crate::rng::stream;
-
-/// Key of the stream that draws the K scenarios from the belief.
-const SAMPLE_STREAM: u64 = 0x5343_454e;
 
 /// Where the particles of a node whose bounds are computed are.
 #[derive(Debug, Clone, Copy)]
@@ -84,7 +82,7 @@ where
         // The scenario streams (the C++ code's K × D `RandomStreams`, derived on demand).
         self.streams.prepare(seed, k, self.config.depth);
         // K scenarios by systematic resampling, then shuffled (as the C++ code does).
-        let mut rng = stream(seed, SAMPLE_STREAM, 0);
+        let mut rng = stream(seed, DESPOT_SCENARIOS, 0);
         belief.systematic_sample_into(k, &mut rng, &mut self.sample);
         for i in (1..k).rev() {
             let j = rng.random_range(0..=i);

@@ -44,12 +44,10 @@ pub use config::{
 };
 use tree::{NONE, Tree};
 
-/// Key of the per-simulation streams.
-const SIMULATION: u64 = 0x53_49_4d;
-/// Key of the reinvigoration stream.
-const REINVIGORATE: u64 = 0x52_45_49;
-/// Key of the stream that draws an own belief from the passed one.
-const OWN_START: u64 = 0x4f_57_4e;
+use crate::rng::keys::{
+    POMCP_OWN_START as OWN_START, POMCP_REINVIGORATE as REINVIGORATE,
+    POMCP_SIMULATION as SIMULATION,
+};
 
 /// What one POMCP search did.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -7,6 +7,8 @@
 
 use rand::SeedableRng;
 
+pub(crate) mod keys;
+
 /// The generator used for sampling sites.
 pub type SiteRng = rand::rngs::Xoshiro256PlusPlus;
 
