@@ -74,7 +74,7 @@ fn bench(c: &mut Criterion) {
                 acc += black_box(hand_step(&world, s, MOVES[i % 4], &mut rng)).reward;
             }
             black_box(acc)
-        })
+        });
     });
     g.bench_function("sampled_interventional", |b| {
         let mut k = 0u64;
@@ -86,7 +86,7 @@ fn bench(c: &mut Criterion) {
                 acc += black_box(car.step(s, i % 4, &mut rng).unwrap()).reward;
             }
             black_box(acc)
-        })
+        });
     });
     g.bench_function("sampled_observational_rejection", |b| {
         let mut k = 0u64;
@@ -98,7 +98,7 @@ fn bench(c: &mut Criterion) {
                 acc += black_box(oar.step(s, i % 4, &mut rng).unwrap()).reward;
             }
             black_box(acc)
-        })
+        });
     });
     g.finish();
 
@@ -122,7 +122,7 @@ fn bench(c: &mut Criterion) {
                 }
             }
             black_box(acc)
-        })
+        });
     });
     g.finish();
 }

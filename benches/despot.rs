@@ -58,7 +58,7 @@ fn search(c: &mut Criterion) {
         bch.iter(|| {
             seed += 1;
             black_box(planner.search(&tag, &belief, seed).unwrap())
-        })
+        });
     });
 
     // LaserTag at its initial belief: both positions uniform.
@@ -70,7 +70,7 @@ fn search(c: &mut Criterion) {
         bch.iter(|| {
             seed += 1;
             black_box(planner.search(&lt, &belief, seed).unwrap())
-        })
+        });
     });
 
     let rs = RockSample::new(7, 8).unwrap();
@@ -82,7 +82,7 @@ fn search(c: &mut Criterion) {
         bch.iter(|| {
             seed += 1;
             black_box(planner.search(&rs, &belief, seed).unwrap())
-        })
+        });
     });
     g.finish();
 }
@@ -107,7 +107,7 @@ fn step(c: &mut Criterion) {
                     .reward;
             }
             black_box(acc)
-        })
+        });
     });
     let lt = LaserTag::new();
     let states: Vec<TagState> = lt.initial_belief().into_iter().map(|p| p.0).collect();
@@ -122,7 +122,7 @@ fn step(c: &mut Criterion) {
                     .reward;
             }
             black_box(acc)
-        })
+        });
     });
     let rs = RockSample::new(7, 8).unwrap();
     let states: Vec<_> = rs.initial_belief().into_iter().map(|p| p.0).collect();
@@ -137,7 +137,7 @@ fn step(c: &mut Criterion) {
                     .reward;
             }
             black_box(acc)
-        })
+        });
     });
     g.finish();
 }

@@ -67,17 +67,17 @@ fn bench(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("gridworld_step_0_2");
     g.bench_function("enumerate_do_up", |b| {
-        b.iter(|| black_box(doing.enumerate().unwrap().marginal("delta").unwrap()))
+        b.iter(|| black_box(doing.enumerate().unwrap().marginal("delta").unwrap()));
     });
     g.bench_function("enumerate_see_up", |b| {
-        b.iter(|| black_box(seeing.enumerate().unwrap().marginal("delta").unwrap()))
+        b.iter(|| black_box(seeing.enumerate().unwrap().marginal("delta").unwrap()));
     });
     g.throughput(Throughput::Elements(PARTICLES as u64));
     g.bench_function("importance_5000_do_up", |b| {
-        b.iter(|| black_box(importance_with(&doing, opts(7)).unwrap().distribution()))
+        b.iter(|| black_box(importance_with(&doing, opts(7)).unwrap().distribution()));
     });
     g.bench_function("importance_5000_see_up", |b| {
-        b.iter(|| black_box(importance_with(&seeing, opts(7)).unwrap().distribution()))
+        b.iter(|| black_box(importance_with(&seeing, opts(7)).unwrap().distribution()));
     });
     let only_delta = ImportanceOptions {
         record: Record::Only(vec!["delta".into()]),
@@ -87,7 +87,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let p = importance_with(&seeing, only_delta.clone()).unwrap();
             black_box(p.marginal("delta").unwrap())
-        })
+        });
     });
     g.bench_function("importance_5000_see_up_marginal_delta_recording_all", |b| {
         b.iter(|| {
@@ -98,7 +98,7 @@ fn bench(c: &mut Criterion) {
                     .marginal("delta")
                     .unwrap(),
             )
-        })
+        });
     });
     g.finish();
 
@@ -106,7 +106,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(20);
     g.throughput(Throughput::Elements(96 * PARTICLES as u64));
     g.bench_function("96_queries_x_5000_particles", |b| {
-        b.iter(|| black_box(sweep(&world)))
+        b.iter(|| black_box(sweep(&world)));
     });
     // The same memoisation through the causal bridge (its 10 free cells × 4 actions, both
     // semantics), as a planner builds it.
@@ -130,7 +130,7 @@ fn bench(c: &mut Criterion) {
                     .tabulate_with(world.cells(), inference)
                     .unwrap(),
             );
-        })
+        });
     });
     g.finish();
 
@@ -139,7 +139,7 @@ fn bench(c: &mut Criterion) {
     let coins = many_coins(100_000);
     g.throughput(Throughput::Elements(100_000));
     g.bench_function("trace_100000_indexed_sites", |b| {
-        b.iter(|| black_box(coins.trace(7).unwrap().1.len()))
+        b.iter(|| black_box(coins.trace(7).unwrap().1.len()));
     });
     g.finish();
 }

@@ -15,7 +15,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("gridworld_learning");
     g.sample_size(10);
     g.bench_function("generate_800k_records", |b| {
-        b.iter(|| black_box(generate(&world, 800_000, 0.5, 1).unwrap()))
+        b.iter(|| black_box(generate(&world, 800_000, 0.5, 1).unwrap()));
     });
     let data = generate(&world, 800_000, 0.5, 1).unwrap();
     g.bench_function("group_800k_records", |b| b.iter(|| black_box(data.group())));
@@ -26,15 +26,15 @@ fn bench(c: &mut Criterion) {
         ..MapConfig::default()
     };
     g.bench_function("learner_step_grouped", |b| {
-        b.iter(|| black_box(fit_map(&model, &grouped, &steps(1)).unwrap()))
+        b.iter(|| black_box(fit_map(&model, &grouped, &steps(1)).unwrap()));
     });
     g.bench_function("learner_5001_steps_grouped", |b| {
-        b.iter(|| black_box(fit_map(&model, &grouped, &steps(5_001)).unwrap()))
+        b.iter(|| black_box(fit_map(&model, &grouped, &steps(5_001)).unwrap()));
     });
     // Without grouping every record is its own term: one step runs the model 800,000 times.
     let ungrouped = Grouped::ungrouped(&data);
     g.bench_function("learner_step_ungrouped", |b| {
-        b.iter(|| black_box(fit_map(&model, &ungrouped, &steps(1)).unwrap()))
+        b.iter(|| black_box(fit_map(&model, &ungrouped, &steps(1)).unwrap()));
     });
     g.finish();
 }

@@ -686,7 +686,7 @@ mod combinators {
                 Layer::Scale(f),
             ];
             let model = chain()
-                .block_with(Hide::AllExcept(names(&keep).iter().map(|s| s.to_string()).collect()))
+                .block_with(Hide::AllExcept(names(&keep).iter().map(std::string::ToString::to_string).collect()))
                 .block(&names(&hide))
                 .condition(assignment(&c))
                 .intervene(assignment(&i))

@@ -16,7 +16,7 @@ use cardespot::rand::RngExt;
 
 /// A move of one metre.
 #[derive(Category, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Move {
+pub(crate) enum Move {
     /// +x.
     East,
     /// +y.
@@ -29,7 +29,7 @@ pub enum Move {
 
 /// The state: a continuous pose and whether a gust is on.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Robot {
+pub(crate) struct Robot {
     /// East, in metres.
     pub x: f64,
     /// North, in metres.
@@ -41,17 +41,17 @@ pub struct Robot {
 /// The GPS: the robot's 0.5 m cell, off by one cell in each axis with probability 0.1 either
 /// way (independently). A user-defined distribution over `(i64, i64)` cells.
 #[derive(Clone, Copy, Debug)]
-pub struct Gps {
+pub(crate) struct Gps {
     cell: (i64, i64),
 }
 
 /// The cell of a coordinate.
-pub fn cell_of(v: f64) -> i64 {
+pub(crate) fn cell_of(v: f64) -> i64 {
     (v / CELL).round() as i64
 }
 
 /// The GPS's cell size, in metres.
-pub const CELL: f64 = 0.5;
+pub(crate) const CELL: f64 = 0.5;
 
 impl Gps {
     fn offset<G: cardespot::rand::Rng + ?Sized>(rng: &mut G) -> i64 {
@@ -94,7 +94,7 @@ impl Distribution<f64> for Gps {
 
 /// The crossing's dynamics and layout.
 #[derive(Clone, Debug)]
-pub struct Crossing {
+pub(crate) struct Crossing {
     gust: [Categorical<bool>; 2],
     reflex: [Categorical<Move>; 2],
     noise: Normal,
@@ -104,7 +104,7 @@ pub struct Crossing {
 
 /// Where a pose is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Place {
+pub(crate) enum Place {
     /// On land or the bridge.
     Land,
     /// In the river.
@@ -117,7 +117,7 @@ pub enum Place {
 
 impl Crossing {
     /// The crossing of the example.
-    pub fn new() -> Result<Crossing> {
+    pub(crate) fn new() -> Result<Crossing> {
         let b = |p: f64| Categorical::<bool>::new(&[1.0 - p, p]);
         Ok(Crossing {
             // P(gust now | gust in the last step): it lasts.
@@ -134,27 +134,27 @@ impl Crossing {
     }
 
     /// The gust now, given the last step's.
-    pub fn gust_given(&self, before: bool) -> &Categorical<bool> {
+    pub(crate) fn gust_given(&self, before: bool) -> &Categorical<bool> {
         &self.gust[usize::from(before)]
     }
 
     /// The reactive controller's choice.
-    pub fn reflex(&self, gust: bool) -> &Categorical<Move> {
+    pub(crate) fn reflex(&self, gust: bool) -> &Categorical<Move> {
         &self.reflex[usize::from(gust)]
     }
 
     /// Motion noise, per axis.
-    pub fn noise(&self) -> &Normal {
+    pub(crate) fn noise(&self) -> &Normal {
         &self.noise
     }
 
     /// Whether `(x, y)` is on the windy flats.
-    pub fn windy(x: f64, y: f64) -> bool {
+    pub(crate) fn windy(x: f64, y: f64) -> bool {
         (0.5..=3.5).contains(&x) && y < 3.0
     }
 
     /// Where `(x, y)` is.
-    pub fn place(x: f64, y: f64) -> Place {
+    pub(crate) fn place(x: f64, y: f64) -> Place {
         if x >= 4.5 {
             Place::Goal
         } else if !(-1.0..=4.5).contains(&x) || !(-2.0..=5.0).contains(&y) {
@@ -167,7 +167,7 @@ impl Crossing {
     }
 
     /// The pose after a move with noise `(dx, dy)` and, on the flats in a gust, the push.
-    pub fn moved(&self, s: Robot, a: Move, gust: bool, dx: f64, dy: f64) -> Robot {
+    pub(crate) fn moved(&self, s: Robot, a: Move, gust: bool, dx: f64, dy: f64) -> Robot {
         let (mx, my) = match a {
             Move::East => (1.0, 0.0),
             Move::North => (0.0, 1.0),
@@ -182,14 +182,14 @@ impl Crossing {
     }
 
     /// The GPS reading at a pose.
-    pub fn gps(&self, s: &Robot) -> Gps {
+    pub(crate) fn gps(&self, s: &Robot) -> Gps {
         Gps {
             cell: (cell_of(s.x), cell_of(s.y)),
         }
     }
 
     /// −1 per move; +100 on the far bank; −50 in the river or off the map.
-    pub fn reward(next: &Robot) -> f64 {
+    pub(crate) fn reward(next: &Robot) -> f64 {
         -1.0 + match Self::place(next.x, next.y) {
             Place::Goal => 100.0,
             Place::River | Place::Away => -50.0,
@@ -198,13 +198,13 @@ impl Crossing {
     }
 
     /// Whether the episode ends at `next`.
-    pub fn ends(next: &Robot) -> bool {
+    pub(crate) fn ends(next: &Robot) -> bool {
         Self::place(next.x, next.y) != Place::Land
     }
 
     /// The safe way round (the rollout policy): north along the near bank until past the
     /// river's head, then east.
-    pub fn safe_way(s: &Robot) -> Move {
+    pub(crate) fn safe_way(s: &Robot) -> Move {
         if s.x < 1.0 && s.y < 3.5 || (1.5..=3.0).contains(&s.x) && s.y < 3.5 && s.y > 0.5 {
             Move::North
         } else {
@@ -215,7 +215,7 @@ impl Crossing {
     /// An upper bound on the discounted return from `s` at discount `gamma`: reaching the far
     /// bank as fast as a metre and a half a step allows (no move covers more), ignoring the
     /// river and the wind.
-    pub fn optimistic_value(s: &Robot, gamma: f64) -> f64 {
+    pub(crate) fn optimistic_value(s: &Robot, gamma: f64) -> f64 {
         let n = ((4.5 - s.x) / 1.5).ceil().max(1.0);
         -(1.0 - gamma.powf(n)) / (1.0 - gamma) + 100.0 * gamma.powf(n - 1.0)
     }
@@ -223,7 +223,7 @@ impl Crossing {
 
 /// One step of the crossing, as an SCM.
 #[model]
-pub fn crossing_step(c: &Crossing, s: Robot) -> Robot {
+pub(crate) fn crossing_step(c: &Crossing, s: Robot) -> Robot {
     let gust = sample!(c.gust_given(s.gust)); // the confounder, persisting
     let a = sample!(c.reflex(gust)); // the reflex: A ← gust
     let dx = sample!(c.noise());
@@ -234,11 +234,11 @@ pub fn crossing_step(c: &Crossing, s: Robot) -> Robot {
 }
 
 /// The discount of the crossing.
-pub const GAMMA: f64 = 0.95;
+pub(crate) const GAMMA: f64 = 0.95;
 
 /// The crossing as a causal POMDP, sampled (the pose is continuous): the robot starts at
 /// (0, 0) ± 0.1 m, in a gust with probability 0.1, given as `particles` prior draws.
-pub fn crossing_problem(
+pub(crate) fn crossing_problem(
     c: &Crossing,
     particles: usize,
 ) -> impl CausalStep<State = Robot, Action = Move, Obs = (i64, i64)> + '_ {

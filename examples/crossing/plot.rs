@@ -15,7 +15,7 @@ fn err(e: impl std::fmt::Display) -> cardespot::Error {
 }
 
 /// Draws the first `n` trajectories of each evaluation.
-pub fn trajectories(
+pub(crate) fn trajectories(
     path: &Path,
     panels: &[(&str, &Evaluation<Robot>)],
     n: usize,

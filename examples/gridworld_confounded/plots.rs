@@ -18,7 +18,7 @@ fn err(e: impl std::fmt::Display) -> cardespot::Error {
 }
 
 /// One heatmap per table: rows are actions, columns are ΔS outcomes.
-pub fn heatmaps(
+pub(crate) fn heatmaps(
     path: &Path,
     tables: &[(String, [[f64; 4]; 4])],
     actions: &[&str; 4],
@@ -79,7 +79,7 @@ pub fn heatmaps(
 }
 
 /// One histogram of discounted returns per planner.
-pub fn histograms(path: &Path, runs: &[(String, Vec<f64>)]) -> cardespot::Result<()> {
+pub(crate) fn histograms(path: &Path, runs: &[(String, Vec<f64>)]) -> cardespot::Result<()> {
     font();
     let rows = runs.len();
     let root = BitMapBackend::new(path, (900, 260 * rows as u32)).into_drawing_area();

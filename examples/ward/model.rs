@@ -13,7 +13,7 @@ use cardespot::prelude::*;
 
 /// What the robot does.
 #[derive(Category, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Care {
+pub(crate) enum Care {
     /// Watch and wait.
     Wait,
     /// Give the treatment.
@@ -22,7 +22,7 @@ pub enum Care {
 
 /// The patient's condition; `Recovered` and `Crisis` end the episode.
 #[derive(Category, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Condition {
+pub(crate) enum Condition {
     /// Stable.
     Stable,
     /// Unstable: closer to a crisis.
@@ -35,7 +35,7 @@ pub enum Condition {
 
 /// The monitor's reading.
 #[derive(Category, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Reading {
+pub(crate) enum Reading {
     /// No alarm.
     Calm,
     /// An alarm.
@@ -43,12 +43,12 @@ pub enum Reading {
 }
 
 /// The hours of a watch: the episode ends at the handover.
-pub const WATCH: u8 = 6;
+pub(crate) const WATCH: u8 = 6;
 
 /// The state: the hour (known), the condition (seen only through the monitor) and whether a
 /// flare is on (never seen).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct Patient {
+pub(crate) struct Patient {
     /// Hours into the watch.
     pub hour: u8,
     /// The condition.
@@ -59,7 +59,7 @@ pub struct Patient {
 
 /// The ward's dynamics.
 #[derive(Clone, Debug)]
-pub struct Ward {
+pub(crate) struct Ward {
     flare: [Categorical<bool>; 2],
     reflex: [Categorical<Care>; 2],
     /// `progress[condition][care][flare]` over [Stable, Unstable, Recovered, Crisis].
@@ -70,7 +70,7 @@ pub struct Ward {
 
 impl Ward {
     /// The ward of the example.
-    pub fn new() -> Result<Ward> {
+    pub(crate) fn new() -> Result<Ward> {
         let b = |p: f64| Categorical::<bool>::new(&[1.0 - p, p]);
         let care = |wait: f64| Categorical::<Care>::new(&[wait, 1.0 - wait]);
         let c = |p: [f64; 4]| Categorical::<Condition>::new(&p);
@@ -97,29 +97,29 @@ impl Ward {
     }
 
     /// The flare now, given the last hour's.
-    pub fn flare_given(&self, before: bool) -> &Categorical<bool> {
+    pub(crate) fn flare_given(&self, before: bool) -> &Categorical<bool> {
         &self.flare[usize::from(before)]
     }
 
     /// The robot's reflex.
-    pub fn reflex(&self, flare: bool) -> &Categorical<Care> {
+    pub(crate) fn reflex(&self, flare: bool) -> &Categorical<Care> {
         &self.reflex[usize::from(flare)]
     }
 
     /// The next condition from a non-terminal one.
-    pub fn progress(&self, c: Condition, a: Care, flare: bool) -> &Categorical<Condition> {
+    pub(crate) fn progress(&self, c: Condition, a: Care, flare: bool) -> &Categorical<Condition> {
         let i = usize::from(c == Condition::Unstable);
         &self.progress[i][a as usize][usize::from(flare)]
     }
 
     /// The monitor's reading of a (non-terminal) condition; the flare sets it off too.
-    pub fn monitor(&self, c: Condition, flare: bool) -> &Categorical<Reading> {
+    pub(crate) fn monitor(&self, c: Condition, flare: bool) -> &Categorical<Reading> {
         let i = usize::from(c != Condition::Stable);
         &self.monitor[i][usize::from(flare)]
     }
 
     /// The reward of an hour: −1, −1 more for the treatment, +20 on recovery, −30 on crisis.
-    pub fn reward(&self, a: Care, next: &Patient) -> f64 {
+    pub(crate) fn reward(&self, a: Care, next: &Patient) -> f64 {
         let cost = if a == Care::Treat { -2.0 } else { -1.0 };
         cost + match next.condition {
             Condition::Recovered => 20.0,
@@ -129,7 +129,7 @@ impl Ward {
     }
 
     /// Every non-terminal state.
-    pub fn states() -> Vec<Patient> {
+    pub(crate) fn states() -> Vec<Patient> {
         let mut out = Vec::new();
         for hour in 0..WATCH {
             for condition in [Condition::Stable, Condition::Unstable] {
@@ -146,14 +146,14 @@ impl Ward {
     }
 
     /// Whether the episode ends in `next`: recovery, crisis, or the end of the watch.
-    pub fn ends(next: &Patient) -> bool {
+    pub(crate) fn ends(next: &Patient) -> bool {
         matches!(next.condition, Condition::Recovered | Condition::Crisis) || next.hour >= WATCH
     }
 }
 
 /// One hour on the ward, as an SCM.
 #[model]
-pub fn ward_step(w: &Ward, s: Patient) -> Patient {
+pub(crate) fn ward_step(w: &Ward, s: Patient) -> Patient {
     let flare = sample!(w.flare_given(s.flare)); // the confounder, persisting
     let a = sample!(w.reflex(flare)); // the reflex: A ← flare
     let condition = sample!(w.progress(s.condition, a, flare)); // S′ ← S, A, flare
@@ -167,7 +167,7 @@ pub fn ward_step(w: &Ward, s: Patient) -> Patient {
 
 /// The ward as a causal POMDP: the patient is admitted stable at the start of the watch, in a
 /// flare with probability 1/3 (the flare's long-run frequency).
-pub fn ward_problem(
+pub(crate) fn ward_problem(
     w: &Ward,
 ) -> impl CausalStep<State = Patient, Action = Care, Obs = Reading> + '_ {
     CausalProblem::new(move |s: &Patient| ward_step(w, *s))
@@ -188,7 +188,7 @@ pub fn ward_problem(
 }
 
 /// P(flare) under a belief over patients.
-pub fn p_flare(b: &ParticleBelief<Patient>) -> f64 {
+pub(crate) fn p_flare(b: &ParticleBelief<Patient>) -> f64 {
     b.states()
         .iter()
         .zip(b.weights())

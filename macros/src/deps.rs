@@ -8,13 +8,13 @@ use syn::{Expr, Pat};
 
 /// The sites and model arguments a value depends on.
 #[derive(Clone, Default, Debug)]
-pub struct Deps {
+pub(crate) struct Deps {
     pub sites: BTreeSet<String>,
     pub args: BTreeSet<String>,
 }
 
 impl Deps {
-    pub fn union(&mut self, other: &Deps) {
+    pub(crate) fn union(&mut self, other: &Deps) {
         self.sites.extend(other.sites.iter().cloned());
         self.args.extend(other.args.iter().cloned());
     }
@@ -22,14 +22,14 @@ impl Deps {
 
 /// What each local name depends on, as the body is read top to bottom, with Rust's block
 /// scoping (a `let` in an inner block, a match arm or a loop pattern shadows only there).
-pub struct Env {
+pub(crate) struct Env {
     scopes: Vec<HashMap<String, Deps>>,
     pub args: BTreeSet<String>,
 }
 
 impl Env {
     /// An environment whose outermost names are the model's arguments.
-    pub fn new(args: BTreeSet<String>) -> Self {
+    pub(crate) fn new(args: BTreeSet<String>) -> Self {
         Env {
             scopes: vec![HashMap::new()],
             args,
@@ -37,12 +37,12 @@ impl Env {
     }
 
     /// Enters a block.
-    pub fn push(&mut self) {
+    pub(crate) fn push(&mut self) {
         self.scopes.push(HashMap::new());
     }
 
     /// Leaves a block.
-    pub fn pop(&mut self) {
+    pub(crate) fn pop(&mut self) {
         if self.scopes.len() > 1 {
             self.scopes.pop();
         }
@@ -53,7 +53,7 @@ impl Env {
     }
 
     /// `name = …`: replaces what the visible binding depends on.
-    pub fn assign(&mut self, name: &str, deps: Deps) {
+    pub(crate) fn assign(&mut self, name: &str, deps: Deps) {
         match self.scopes.iter_mut().rev().find(|s| s.contains_key(name)) {
             Some(s) => {
                 s.insert(name.to_string(), deps);
@@ -67,7 +67,7 @@ impl Env {
     }
 
     /// `name += …`, `name[i] = …`, `name.push(…)`: adds to what the binding depends on.
-    pub fn union_into(&mut self, name: &str, deps: &Deps) {
+    pub(crate) fn union_into(&mut self, name: &str, deps: &Deps) {
         if let Some(s) = self.scopes.iter_mut().rev().find(|s| s.contains_key(name)) {
             if let Some(d) = s.get_mut(name) {
                 d.union(deps);
@@ -80,15 +80,15 @@ impl Env {
     }
 
     /// Whether `name` is a local binding (not an argument).
-    pub fn is_local(&self, name: &str) -> bool {
+    pub(crate) fn is_local(&self, name: &str) -> bool {
         self.lookup(name).is_some()
     }
 }
 
 /// The variable at the root of a place expression (`v` in `v[0].x`).
-pub fn root_ident(e: &Expr) -> Option<String> {
+pub(crate) fn root_ident(e: &Expr) -> Option<String> {
     match e {
-        Expr::Path(p) => p.path.get_ident().map(|i| i.to_string()),
+        Expr::Path(p) => p.path.get_ident().map(std::string::ToString::to_string),
         Expr::Index(i) => root_ident(&i.expr),
         Expr::Field(f) => root_ident(&f.base),
         Expr::Paren(p) => root_ident(&p.expr),
@@ -100,7 +100,7 @@ pub fn root_ident(e: &Expr) -> Option<String> {
 
 impl Env {
     /// The dependencies of `expr`: the union over the names it mentions.
-    pub fn deps_of(&self, expr: &Expr) -> Deps {
+    pub(crate) fn deps_of(&self, expr: &Expr) -> Deps {
         let mut c = Collector {
             env: self,
             deps: Deps::default(),
@@ -118,7 +118,7 @@ impl Env {
     }
 
     /// Binds every name in `pat` to `deps`.
-    pub fn bind_pat(&mut self, pat: &Pat, deps: &Deps) {
+    pub(crate) fn bind_pat(&mut self, pat: &Pat, deps: &Deps) {
         let mut names = Vec::new();
         pat_idents(pat, &mut names);
         if let Some(top) = self.scopes.last_mut() {
@@ -129,7 +129,7 @@ impl Env {
     }
 }
 
-pub fn pat_idents(pat: &Pat, out: &mut Vec<String>) {
+pub(crate) fn pat_idents(pat: &Pat, out: &mut Vec<String>) {
     struct P<'a>(&'a mut Vec<String>);
     impl<'ast> Visit<'ast> for P<'_> {
         fn visit_pat_ident(&mut self, i: &'ast syn::PatIdent) {

@@ -14,7 +14,7 @@ use syn::{
 use crate::deps::{Deps, Env, root_ident};
 use crate::site::{ObserveArgs, SampleArgs, SiteArgs};
 
-pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
+pub(crate) fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
     let type_name = match parse_type_name(attr) {
         Ok(n) => n,
         Err(e) => return e.to_compile_error(),
@@ -219,7 +219,7 @@ impl Rewriter {
         };
         if let Some(prev) = self.sites.iter().find(|s| s.name == name) {
             let mut e = syn::Error::new(
-                args.name.as_ref().map(|l| l.span()).unwrap_or(span),
+                args.name.as_ref().map(syn::LitStr::span).unwrap_or(span),
                 format!(
                     "duplicate site address `{name}`: another site of this model already has this name; give each site its own name"
                 ),

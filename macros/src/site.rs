@@ -14,7 +14,7 @@ use syn::{Expr, LitStr, Token, bracketed};
 
 type Address = (Option<LitStr>, Option<Punctuated<Expr, Token![,]>>);
 
-pub struct SiteArgs {
+pub(crate) struct SiteArgs {
     pub name: Option<LitStr>,
     pub index: Option<Punctuated<Expr, Token![,]>>,
     pub dist: Expr,
@@ -41,7 +41,7 @@ fn parse_address(input: ParseStream) -> syn::Result<Address> {
     Ok((name, index))
 }
 
-pub fn parse_site(input: ParseStream, observe: bool) -> syn::Result<SiteArgs> {
+pub(crate) fn parse_site(input: ParseStream, observe: bool) -> syn::Result<SiteArgs> {
     let fork = input.fork();
     let (name, index) = match parse_address(&fork) {
         Ok(addr) => {
@@ -82,8 +82,8 @@ pub fn parse_site(input: ParseStream, observe: bool) -> syn::Result<SiteArgs> {
     })
 }
 
-pub struct SampleArgs(pub SiteArgs);
-pub struct ObserveArgs(pub SiteArgs);
+pub(crate) struct SampleArgs(pub SiteArgs);
+pub(crate) struct ObserveArgs(pub SiteArgs);
 
 impl Parse for SampleArgs {
     fn parse(input: ParseStream) -> syn::Result<Self> {

@@ -525,7 +525,7 @@ impl<S, A, F, O, R, T, U, G> CausalProblem<S, A, F, O, R, T, U, G> {
     /// keeps. The sites that depend on the action are drawn afresh in the counterfactual world:
     /// write the step's noise as sites of their own for fully determined counterfactuals.
     pub fn exogenous(mut self, names: &[&str]) -> Self {
-        self.exogenous = Some(names.iter().map(|n| n.to_string()).collect());
+        self.exogenous = Some(names.iter().map(std::string::ToString::to_string).collect());
         self
     }
 }
@@ -552,7 +552,7 @@ impl<S, A, F, O, R, T, U, G> CausalProblem<S, A, F, O, R, T, U, G> {
         Semantic::new(self)
     }
 
-    /// Counterfactual semantics, P(S′_a, Z_a | S, A′ = a′), the reflex felt first.
+    /// Counterfactual semantics, P(S′_a, `Z_a` | S, A′ = a′), the reflex felt first.
     pub fn counterfactual(&self) -> Semantic<'_, Self, Counterfactual>
     where
         O: Observation<S, A>,
@@ -652,7 +652,7 @@ pub trait CausalStep: Clone + Sync {
         Semantic::new(self)
     }
 
-    /// Counterfactual semantics, P(S′_a, Z_a | S, A′ = a′), the reflex felt first.
+    /// Counterfactual semantics, P(S′_a, `Z_a` | S, A′ = a′), the reflex felt first.
     fn counterfactual(&self) -> Semantic<'_, Self, Counterfactual> {
         Semantic::new(self)
     }

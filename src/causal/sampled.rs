@@ -20,7 +20,7 @@ use crate::value::Category;
 pub const DEFAULT_MAX_TRIES: usize = 1_000;
 
 /// The least number of particles of a sampled counterfactual model's initial belief.
-pub const REFLEX_DRAWS: usize = 256;
+pub(super) const REFLEX_DRAWS: usize = 256;
 
 /// A causal POMDP whose every step runs the SCM (built by
 /// [`Semantic::sampled`](crate::causal::Semantic::sampled)): no list of states is needed, so
@@ -376,7 +376,7 @@ impl<P: CausalStep, Sem: Markov> Pomdp for SampledPomdp<P, Sem> {
         states
             .first()
             .and_then(|s| self.problem.rollout_at(s))
-            .map(|a| a.index())
+            .map(super::super::value::Category::index)
     }
 
     fn legal(&self, s: &Self::State, a: usize) -> bool {
@@ -598,7 +598,7 @@ impl<P: CausalStep> Pomdp for SampledPomdp<P, Counterfactual> {
         states
             .first()
             .and_then(|s| self.problem.rollout_at(&s.state))
-            .map(|a| a.index())
+            .map(super::super::value::Category::index)
     }
 
     fn legal(&self, s: &Self::State, a: usize) -> bool {

@@ -640,7 +640,7 @@ impl<P: Tabular> TabulatedPomdp<P, Counterfactual> {
         Ok(out)
     }
 
-    /// The outcomes of action `a` from `s` after the reflex `reflex`: P(S′_a, Z_a | s, A′ =
+    /// The outcomes of action `a` from `s` after the reflex `reflex`: P(S′_a, `Z_a` | s, A′ =
     /// reflex) (the successor's reflex is not included).
     ///
     /// # Errors
@@ -722,7 +722,7 @@ impl<P: Tabular, Sem: Markov> Pomdp for TabulatedPomdp<P, Sem> {
         states
             .first()
             .and_then(|s| self.problem.rollout_at(s))
-            .map(|a| a.index())
+            .map(super::super::value::Category::index)
     }
 
     fn legal(&self, s: &Self::State, a: usize) -> bool {
@@ -967,7 +967,7 @@ impl<P: Tabular> Pomdp for TabulatedPomdp<P, Counterfactual> {
         states
             .first()
             .and_then(|s| self.problem.rollout_at(&s.state))
-            .map(|a| a.index())
+            .map(super::super::value::Category::index)
     }
 
     fn legal(&self, s: &Self::State, a: usize) -> bool {

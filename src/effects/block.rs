@@ -80,7 +80,7 @@ impl<M: ModelInfo> ModelInfo for Blocked<M> {
         self.model.check_names()
     }
     fn begin_query(&self) {
-        self.model.begin_query()
+        self.model.begin_query();
     }
     fn end_query(&self) -> Result<()> {
         self.model.end_query()

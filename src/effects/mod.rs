@@ -96,7 +96,7 @@ pub trait ModelExt: ModelInfo + Sized {
     fn block(self, sites: &[&str]) -> Blocked<Self> {
         Blocked::new(
             self,
-            Hide::Only(sites.iter().map(|s| s.to_string()).collect()),
+            Hide::Only(sites.iter().map(std::string::ToString::to_string).collect()),
         )
     }
 

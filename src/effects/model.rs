@@ -57,7 +57,7 @@ impl<M: ModelInfo + ?Sized> ModelInfo for &M {
         (**self).check_names()
     }
     fn begin_query(&self) {
-        (**self).begin_query()
+        (**self).begin_query();
     }
     fn end_query(&self) -> Result<()> {
         (**self).end_query()

@@ -61,7 +61,7 @@ impl Usage {
     }
 
     pub(crate) fn reset(&self) {
-        for f in self.flags.iter() {
+        for f in &self.flags {
             f.set(false);
         }
     }

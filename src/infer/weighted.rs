@@ -90,7 +90,7 @@ pub(crate) struct Tally<K> {
 impl<K: Ord + Clone> Tally<K> {
     const FEW: usize = 32;
 
-    pub fn new() -> Self {
+    pub(super) fn new() -> Self {
         Tally {
             few: Vec::new(),
             last: 0,
@@ -99,7 +99,7 @@ impl<K: Ord + Clone> Tally<K> {
     }
 
     #[inline]
-    pub fn add(&mut self, k: &K, w: f64) {
+    pub(super) fn add(&mut self, k: &K, w: f64) {
         if let Some(m) = self.many.as_mut() {
             let e = m.entry(k.clone()).or_insert((0.0, 0.0));
             e.0 += w;
@@ -134,7 +134,7 @@ impl<K: Ord + Clone> Tally<K> {
     }
 
     /// (key, Σw, Σw²), sorted by key.
-    pub fn into_sorted(self) -> Vec<(K, f64, f64)> {
+    pub(super) fn into_sorted(self) -> Vec<(K, f64, f64)> {
         match self.many {
             Some(m) => m.into_iter().map(|(k, (a, b))| (k, a, b)).collect(),
             None => {
@@ -200,7 +200,7 @@ pub(crate) struct ZeroSites(HashMap<*const SiteInfo, (usize, &'static SiteInfo)>
 
 impl ZeroSites {
     /// Counts one execution ruled out at `site` (`None`: by a handler's imposed value).
-    pub fn count(&mut self, site: Option<&'static SiteInfo>) {
+    pub(super) fn count(&mut self, site: Option<&'static SiteInfo>) {
         if let Some(s) = site {
             self.0.entry(std::ptr::from_ref(s)).or_insert((0, s)).0 += 1;
         }
@@ -208,7 +208,7 @@ impl ZeroSites {
 
     /// [`Error::ZeroEvidence`] naming the site that ruled out most executions (ties: the
     /// first name in order).
-    pub fn error(&self) -> Error {
+    pub(super) fn error(&self) -> Error {
         let site = self
             .0
             .values()
@@ -219,7 +219,7 @@ impl ZeroSites {
 }
 
 impl<O> Weighted<O> {
-    pub fn new(
+    pub(super) fn new(
         graph: &'static Graph,
         outputs: Vec<O>,
         log_weights: &[f64],
@@ -258,13 +258,13 @@ impl<O> Weighted<O> {
 
     /// The weight of the outputs satisfying `pred`, kept in [0, 1] (a sum of normalised weights
     /// can round to 1 + 2⁻⁵²), and its standard error.
-    pub fn probability(&self, pred: impl Fn(&O) -> bool) -> (f64, f64) {
+    pub(super) fn probability(&self, pred: impl Fn(&O) -> bool) -> (f64, f64) {
         let (mean, se) = self.expectation(|o| if pred(o) { 1.0 } else { 0.0 });
         (mean.clamp(0.0, 1.0), se)
     }
 
     /// The weighted mean of `f` and the self-normalised importance-sampling standard error.
-    pub fn expectation(&self, f: impl Fn(&O) -> f64) -> (f64, f64) {
+    pub(super) fn expectation(&self, f: impl Fn(&O) -> f64) -> (f64, f64) {
         let vals: Vec<f64> = self.outputs.iter().map(&f).collect();
         let mean: f64 = vals.iter().zip(&self.weights).map(|(v, w)| v * w).sum();
         let var: f64 = vals
@@ -314,7 +314,7 @@ impl<O> Weighted<O> {
     }
 
     /// The marginal distribution of a site: (value → (Σw, Σw²)), plus the mass where absent.
-    pub fn marginal(&self, addr: &str, with_se: bool) -> Result<Table> {
+    pub(super) fn marginal(&self, addr: &str, with_se: bool) -> Result<Table> {
         let key = self.key(addr, "marginal")?;
         let mut acc: Tally<&Value> = Tally::new();
         let mut seen = false;
@@ -347,7 +347,7 @@ impl<O> Weighted<O> {
     }
 
     /// The marginal of a site as typed values.
-    pub fn marginal_typed<T: SiteValue>(&self, addr: &str) -> Result<Vec<(T, f64)>> {
+    pub(super) fn marginal_typed<T: SiteValue>(&self, addr: &str) -> Result<Vec<(T, f64)>> {
         let t = self.marginal(addr, false)?;
         t.rows
             .into_iter()
@@ -365,7 +365,7 @@ impl<O> Weighted<O> {
     }
 
     /// P(site = value) with its standard error.
-    pub fn site_probability(&self, addr: &str, value: impl IntoValue) -> Result<(f64, f64)> {
+    pub(super) fn site_probability(&self, addr: &str, value: impl IntoValue) -> Result<(f64, f64)> {
         let key = self.key(addr, "probability")?;
         let target = value.into_value();
         let mut p = 0.0;
@@ -399,7 +399,7 @@ impl<O> Weighted<O> {
 }
 
 impl<O: Ord + Clone> Weighted<O> {
-    pub fn distribution(&self) -> Vec<(O, f64, f64)> {
+    pub(super) fn distribution(&self) -> Vec<(O, f64, f64)> {
         let mut acc: Tally<&O> = Tally::new();
         for (o, w) in self.outputs.iter().zip(&self.weights) {
             acc.add(&o, *w);

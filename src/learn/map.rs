@@ -462,7 +462,7 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
         adam.step_masked(&cfg.adam, &mut theta, &grad, &mask);
         let mut k = 0;
         for e in &mut state.entries {
-            for t in e.theta.iter_mut() {
+            for t in &mut e.theta {
                 *t = theta[k];
                 k += 1;
             }

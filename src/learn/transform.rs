@@ -47,7 +47,7 @@ pub fn constrain<R: Real>(support: Support, u: &[R]) -> SmallVec<[R; 8]> {
                 out.push(e);
             }
             out.push(last);
-            for x in out.iter_mut() {
+            for x in &mut out {
                 *x = *x / total;
             }
         }

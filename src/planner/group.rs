@@ -35,7 +35,7 @@ impl<O> Default for Grouper<O> {
 impl<O: Copy + Eq + Hash> Grouper<O> {
     /// Groups `keys`; afterwards group `g` is `order[start(g)..start(g + 1)]` with key `key(g)`.
     #[inline]
-    pub fn group(&mut self, keys: &[O]) {
+    pub(super) fn group(&mut self, keys: &[O]) {
         self.distinct.clear();
         if !self.map.is_empty() {
             self.map.clear();
@@ -101,17 +101,17 @@ impl<O: Copy + Eq + Hash> Grouper<O> {
     }
 
     /// The number of groups.
-    pub fn len(&self) -> usize {
+    pub(super) fn len(&self) -> usize {
         self.distinct.len()
     }
 
     /// Group `g`'s key.
-    pub fn key(&self, g: usize) -> O {
+    pub(super) fn key(&self, g: usize) -> O {
         self.distinct[g]
     }
 
     /// Group `g`'s indices.
-    pub fn members(&self, g: usize) -> &[u32] {
+    pub(super) fn members(&self, g: usize) -> &[u32] {
         &self.order[self.starts[g] as usize..self.starts[g + 1] as usize]
     }
 }

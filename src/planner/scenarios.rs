@@ -16,7 +16,7 @@ use crate::rng::{SiteRng, derive_seed_from_prefix, seed_prefix};
 
 /// The most memory the table of one search's streams takes (16 MiB); deeper streams are
 /// derived when used.
-pub const TABLE_BYTES: usize = 16 << 20;
+pub(super) const TABLE_BYTES: usize = 16 << 20;
 
 /// The streams of one search's scenarios.
 #[derive(Debug, Clone, Default)]
@@ -40,13 +40,13 @@ impl ScenarioStreams {
     }
 
     /// The bytes a search of `k` scenarios to depth `depth` sets aside for its streams.
-    pub fn bytes(k: usize, depth: usize) -> f64 {
+    pub(crate) fn bytes(k: usize, depth: usize) -> f64 {
         let table = Self::table_depth(k, depth) * std::mem::size_of::<SiteRng>();
         k as f64 * (std::mem::size_of::<u64>() + table) as f64
     }
 
     /// Forgets the last search's streams and builds those of scenarios `0..k` of `seed`.
-    pub fn prepare(&mut self, seed: u64, k: usize, depth: usize) {
+    pub(crate) fn prepare(&mut self, seed: u64, k: usize, depth: usize) {
         self.seed = seed;
         self.prefixes.clear();
         self.prefixes
@@ -65,7 +65,7 @@ impl ScenarioStreams {
     /// The stream of `scenario` at `depth`: `stream(seed, scenario, depth)`. Inlined into the
     /// planner's loops (a copy from the table); streams past the table are derived out of line.
     #[inline(always)]
-    pub fn get(&self, scenario: u32, depth: usize) -> SiteRng {
+    pub(crate) fn get(&self, scenario: u32, depth: usize) -> SiteRng {
         let i = scenario as usize;
         let k = self.prefixes.len();
         if depth < self.table_depth && i < k {

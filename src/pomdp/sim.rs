@@ -101,9 +101,9 @@ pub enum Termination {
 pub struct EpisodeResult<S> {
     /// The episode's seed.
     pub seed: u64,
-    /// Σ_t γ^t r_t.
+    /// `Σ_t` γ^t `r_t`.
     pub discounted_return: f64,
-    /// Σ_t r_t.
+    /// `Σ_t` `r_t`.
     pub total_reward: f64,
     /// Steps taken.
     pub steps: usize,
@@ -671,7 +671,9 @@ where
                         break;
                     }
                     let r = run_episode(world, model, &mut planner, &mut updater, seeds[i], sim);
-                    *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                    *slots[i]
+                        .lock()
+                        .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(r);
                     bar.inc(1);
                 }
             });
@@ -680,7 +682,10 @@ where
     bar.finish_and_clear();
     let mut out = Vec::with_capacity(n);
     for (i, m) in slots.into_iter().enumerate() {
-        match m.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        match m
+            .into_inner()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+        {
             Some(r) => out.push(r?),
             None => {
                 return Err(Error::InvalidQuery(format!(

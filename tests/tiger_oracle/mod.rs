@@ -1,9 +1,9 @@
 //! The exact value of the (episodic) Tiger problem, shared by the planner tests.
 //!
 //! Value iteration over beliefs: after listening, a belief is determined by the difference n
-//! of "heard left" and "heard right" counts, and opening ends the episode, so V_h(p) =
-//! max(open-left, open-right, −1 + γ Σ_z P(z | p) V_{h−1}(p_z)) is computed exactly by
-//! recursion for a horizon h long enough (200) that V_h has converged to 1e-12. The same
+//! of "heard left" and "heard right" counts, and opening ends the episode, so `V_h(p)` =
+//! max(open-left, open-right, −1 + γ `Σ_z` P(z | p) V_{`h−1}(p_z)`) is computed exactly by
+//! recursion for a horizon h long enough (200) that `V_h` has converged to 1e-12. The same
 //! recursion gives the second moment of the optimal policy's return, hence its standard
 //! deviation σ.
 
@@ -13,14 +13,14 @@ use std::collections::HashMap;
 
 use cardespot::models::tiger::Tiger;
 
-pub const GAMMA: f64 = 0.95;
-pub const ACC: f64 = 0.85;
+pub(crate) const GAMMA: f64 = 0.95;
+pub(crate) const ACC: f64 = 0.85;
 
-pub type Memo = HashMap<(i32, usize), (f64, f64, usize)>;
+pub(crate) type Memo = HashMap<(i32, usize), (f64, f64, usize)>;
 
 /// (value, second moment of the return, optimal action) of the belief after a count
 /// difference `n` of "heard left" over "heard right", with `h` steps to go.
-pub fn exact(n: i32, h: usize, memo: &mut Memo) -> (f64, f64, usize) {
+pub(crate) fn exact(n: i32, h: usize, memo: &mut Memo) -> (f64, f64, usize) {
     if h == 0 {
         return (0.0, 0.0, 0);
     }
@@ -51,7 +51,7 @@ pub fn exact(n: i32, h: usize, memo: &mut Memo) -> (f64, f64, usize) {
 }
 
 /// Action values (listen, open left, open right) after count difference `n`.
-pub fn q_values(n: i32, memo: &mut Memo) -> [f64; 3] {
+pub(crate) fn q_values(n: i32, memo: &mut Memo) -> [f64; 3] {
     let p = belief_after(n);
     let pl = ACC * p + (1.0 - ACC) * (1.0 - p);
     let mut listen = -1.0;
@@ -66,7 +66,7 @@ pub fn q_values(n: i32, memo: &mut Memo) -> [f64; 3] {
 }
 
 /// P(tiger left) after count difference `n`.
-pub fn belief_after(n: i32) -> f64 {
+pub(crate) fn belief_after(n: i32) -> f64 {
     let r = ((1.0 - ACC) / ACC).powi(n);
     1.0 / (1.0 + r)
 }

@@ -4,7 +4,7 @@
 //! A record is ⟨UC, U, A, ΔS⟩: whether the robot was in the influence cell, the orientation
 //! error (observed by the survey team's extra sensor), the reactive action and the relative
 //! transition. The learning model [`grid_learner`] has the same causal structure as the truth,
-//! with P(U), P_UC(ΔS | A, U) and P_0(ΔS | A) unknown categoricals under uniform Dirichlet
+//! with P(U), `P_UC(ΔS` | A, U) and `P_0(ΔS` | A) unknown categoricals under uniform Dirichlet
 //! priors; the robot's reflex P(A | U) is its own, known rule.
 
 use smallvec::SmallVec;
@@ -24,7 +24,7 @@ use super::{Action, Grid, OrientationError, Pos, Shift, grid_step};
 /// The columns of a GridWorld record.
 pub const COLUMNS: [&str; 4] = ["uc", "u", "a", "delta"];
 
-/// The learning model: unknown P(U), P_UC(ΔS | A, U), P_0(ΔS | A) with uniform Dirichlet
+/// The learning model: unknown P(U), `P_UC(ΔS` | A, U), `P_0(ΔS` | A) with uniform Dirichlet
 /// priors; `uc_share` is the survey's known share of records taken in the influence cell.
 #[model]
 pub fn grid_learner<R: Real>(world: &Grid, uc_share: f64) -> Shift {
@@ -234,7 +234,7 @@ pub fn closed_form_map(data: &Grouped) -> Params {
     }
 }
 
-/// The interventional relative transition P(ΔS | S ∈ influence, do(A = a)) = Σᵤ P(u) P_UC(ΔS | a, u)
+/// The interventional relative transition P(ΔS | S ∈ influence, do(A = a)) = Σᵤ P(u) `P_UC(ΔS` | a, u)
 /// under a parameter set, for each action.
 pub fn interventional_table(params: &Params) -> [[f64; 4]; 4] {
     let p_u = params.get("p_u").unwrap_or(&[0.0; 3]);

@@ -26,7 +26,7 @@
 //! rebuilds the tree at every step by default and keeps a separate particle filter; it has
 //! no legal-action hook outside its `Prior` class and no reinvigoration.
 
-pub mod config;
+pub(super) mod config;
 mod tree;
 
 use std::time::{Duration, Instant};

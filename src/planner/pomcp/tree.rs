@@ -44,7 +44,7 @@ pub(crate) struct Tree<O> {
 }
 
 impl<O: Copy + Eq + Hash> Tree<O> {
-    pub fn new() -> Self {
+    pub(super) fn new() -> Self {
         Self {
             h: Vec::new(),
             a: Vec::new(),
@@ -56,7 +56,7 @@ impl<O: Copy + Eq + Hash> Tree<O> {
     }
 
     /// Empties the tree down to a fresh root.
-    pub fn clear(&mut self) {
+    pub(super) fn clear(&mut self) {
         self.h.clear();
         self.a.clear();
         self.children.clear();
@@ -64,13 +64,13 @@ impl<O: Copy + Eq + Hash> Tree<O> {
     }
 
     /// Whether the tree has a root.
-    pub fn is_empty(&self) -> bool {
+    pub(super) fn is_empty(&self) -> bool {
         self.h.is_empty()
     }
 
     /// The action nodes of `v`.
     #[inline]
-    pub fn actions_of(&self, v: u32) -> std::ops::Range<usize> {
+    pub(super) fn actions_of(&self, v: u32) -> std::ops::Range<usize> {
         let n = &self.h[v as usize];
         if n.first_q == NONE {
             0..0
@@ -80,7 +80,7 @@ impl<O: Copy + Eq + Hash> Tree<O> {
     }
 
     /// Gives `v` one action node per action in `actions`.
-    pub fn expand(&mut self, v: u32, actions: impl Iterator<Item = usize>) {
+    pub(super) fn expand(&mut self, v: u32, actions: impl Iterator<Item = usize>) {
         let first = crate::cast::id32(self.a.len());
         self.a.extend(actions.map(|a| ANode {
             action: crate::cast::id32(a),
@@ -95,7 +95,7 @@ impl<O: Copy + Eq + Hash> Tree<O> {
 
     /// The child of action node `q` for observation `obs`, created if new.
     #[inline]
-    pub fn child(&mut self, q: u32, obs: O) -> u32 {
+    pub(super) fn child(&mut self, q: u32, obs: O) -> u32 {
         let next = crate::cast::id32(self.h.len());
         let id = *self.children.entry((q, obs)).or_insert(next);
         if id == next {
@@ -109,13 +109,13 @@ impl<O: Copy + Eq + Hash> Tree<O> {
     }
 
     /// The child of action node `q` for `obs`, if it exists.
-    pub fn find_child(&self, q: u32, obs: O) -> Option<u32> {
+    pub(super) fn find_child(&self, q: u32, obs: O) -> Option<u32> {
         self.children.get(&(q, obs)).copied()
     }
 
     /// Makes `v` the root, keeping only its subtree (copied into the spare arena, which then
     /// becomes the tree). Node ids change; the new root is 0.
-    pub fn reroot(&mut self, v: u32) {
+    pub(super) fn reroot(&mut self, v: u32) {
         self.spare_h.clear();
         self.spare_a.clear();
         self.children.clear();
