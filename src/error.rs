@@ -33,7 +33,7 @@ pub enum Error {
     /// A handler names a site that exists but was never visited during the query.
     #[error(
         "{handler} names site `{site}`, which the model never visited in this query \
-         (visited sites of `{model}`: {visited}); check the index or the branch that reaches it"
+         (the sites of `{model}`: {visited}); check the index or the branch that reaches it"
     )]
     SiteNotVisited {
         /// The handler that named it.

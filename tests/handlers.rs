@@ -212,6 +212,56 @@ fn seed_makes_every_run_the_same() {
 }
 
 #[test]
+fn seeded_draws_under_scale_weigh_the_same_in_both_runners() {
+    // Every site seeded, y observed, all scaled by s = 2: a seeded value is one draw from the
+    // prior, so its weight is p^(s−1) in both runners, and the evidence is
+    // p(u)·p(a | u)·p(y | u, a)^2 at the seeded u, a.
+    let m = confounded()
+        .seed(7)
+        .condition(values! { y => true })
+        .scale(2.0);
+    let (_, t) = confounded().seed(7).trace(0).unwrap();
+    let (u, a) = (t.value::<bool>("u").unwrap(), t.value::<bool>("a").unwrap());
+    let pu: f64 = if u { 0.3 } else { 0.7 };
+    let pa: f64 = match (u, a) {
+        (true, true) => 0.9,
+        (true, false) => 0.1,
+        (false, true) => 0.2,
+        (false, false) => 0.8,
+    };
+    let py: f64 = match (u, a) {
+        (true, true) => 0.9,
+        (true, false) => 0.6,
+        (false, true) => 0.5,
+        (false, false) => 0.1,
+    };
+    let want = pu * pa * py * py;
+    let exact = m.enumerate().unwrap();
+    assert_eq!(exact.len(), 1);
+    close(exact.evidence(), want);
+    let is = m.importance(10, 1).unwrap();
+    close(is.log_evidence(), want.ln());
+}
+
+#[test]
+fn a_wrongly_typed_outer_intervention_is_an_error_even_when_an_inner_one_wins() {
+    let m = confounded()
+        .intervene(values! { a => true })
+        .intervene(values! { a => 3.0 });
+    let err = m.enumerate().unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::WrongType {
+                handler: "intervene",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
 fn importance_agrees_with_enumeration_on_the_confounded_model() {
     let q = confounded().condition(values! { a => true });
     let exact = q.enumerate().unwrap();

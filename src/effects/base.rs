@@ -251,9 +251,15 @@ impl<R: Real> Handler<R> for Enumerator<R> {
                 }
                 lp
             }
-            Some(_) if msg.prior_draw && !msg.observed => {
-                // A seeded draw: one point of the prior, like a drawn value, not weighted.
-                R::zero()
+            Some(v) if msg.prior_draw && !msg.observed => {
+                // A seeded draw: one point drawn from the prior, weighted only through `scale`
+                // as the sampler weights its draws, so that both runners estimate the same
+                // evidence under `scale`.
+                if msg.scale == 1.0 {
+                    R::zero()
+                } else {
+                    msg.dist.log_prob(v) * (msg.scale - 1.0)
+                }
             }
             Some(_) => score_given(msg, &mut self.zero_site)?,
         };

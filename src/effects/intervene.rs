@@ -45,8 +45,11 @@ impl<R: Real, H: Handler<R>> Handler<R> for InterveneHandler<'_, H> {
             && !self.data.is_empty()
             && let Some(i) = self.usage.find(self.data, &msg.addr)
         {
+            // Checked even when an inner intervention wins: a wrongly typed value is an error
+            // wherever it sits in the stack.
+            let v = self.data.typed(i, "intervene", &msg.addr)?;
             if msg.intervention.is_none() {
-                msg.intervention = Some(self.data.typed(i, "intervene", &msg.addr)?);
+                msg.intervention = Some(v);
             }
             self.usage.mark(i);
         }

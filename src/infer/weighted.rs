@@ -207,7 +207,7 @@ impl ZeroSites {
     }
 
     /// [`Error::ZeroEvidence`] naming the site that ruled out most executions (ties: the
-    /// first name in order).
+    /// alphabetically first name).
     pub(super) fn error(&self) -> Error {
         let site = self
             .0
