@@ -5,7 +5,7 @@ pub use crate::error::{Error, Result};
 pub use crate::real::Real;
 
 use crate::dist::Distribution;
-use crate::effects::{Addr, AddrKey, Msg};
+use crate::effects::{Addr, AddrKey, Msg, ValueSource};
 
 /// What a `#[model]` argument must be: `Copy`, because the model struct holds its arguments
 /// and copies them into every run.
@@ -48,8 +48,7 @@ pub fn observe<R: Real, H: Handler<R>, D: Distribution<R>>(
     value: D::Value,
 ) -> Result<D::Value> {
     let mut msg = Msg::new(Addr { site, index }, &dist);
-    msg.value = Some(value);
-    msg.observed = true;
+    msg.set_value(value, ValueSource::Evidence);
     handler.sample(&mut msg)?;
     finish(&mut msg)
 }

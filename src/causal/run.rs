@@ -16,7 +16,9 @@ use crate::causal::problem::{CausalStep, Sites};
 use crate::dist::Distribution;
 use crate::effects::DEFAULT_MAX_SITES;
 use crate::effects::base::{count_site, score_given};
-use crate::effects::{Addr, BlockHandler, Graph, Handler, Hide, Model, ModelInfo, Msg, SiteInfo};
+use crate::effects::{
+    Addr, BlockHandler, Graph, Handler, Hide, Model, ModelInfo, Msg, SiteInfo, ValueSource,
+};
 use crate::error::{Error, Result};
 use crate::infer::counterfactual::{Abduct, Predict};
 use crate::value::{SiteValue, Value};
@@ -170,8 +172,7 @@ where
                 ));
             };
             if let ActionMode::Condition(_) = self.mode {
-                msg.value = Some(v);
-                msg.observed = true;
+                msg.set_value(v, ValueSource::Evidence);
             } else {
                 // `do`: set, whatever a handler outside (the counterfactual's prediction) set.
                 msg.intervention = Some(v);
@@ -353,13 +354,12 @@ impl<A, Z, G: rand::Rng> StepSampler<'_, A, Z, G> {
     #[inline(always)]
     fn draw<D: Distribution<f64>>(&mut self, msg: &mut Msg<'_, D, f64>) -> Result<()> {
         count_site(&mut self.sites, DEFAULT_MAX_SITES)?;
-        if msg.observed && msg.value.is_some() {
+        if msg.is_observed() && msg.value.is_some() {
             // The base runners' scoring: zero probability prunes, +∞ or NaN is an error.
             let mut zero_site = None;
             self.ll += score_given(msg, &mut zero_site)?;
         } else if msg.value.is_none() && msg.intervention.is_none() {
-            msg.value = Some(msg.dist.sample(&mut self.rng));
-            msg.prior_draw = true;
+            msg.set_value(msg.dist.sample(&mut self.rng), ValueSource::PriorDraw);
         }
         Ok(())
     }

@@ -4,7 +4,7 @@
 use smallvec::SmallVec;
 
 use crate::dist::Distribution;
-use crate::effects::{Handler, Msg, SiteInfo};
+use crate::effects::{Handler, Msg, SiteInfo, ValueSource};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
@@ -87,13 +87,12 @@ impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
         }
         let drawn = msg.value.is_none();
         if drawn {
-            msg.value = Some(msg.dist.sample(&mut self.rng));
-            msg.prior_draw = true;
+            msg.set_value(msg.dist.sample(&mut self.rng), ValueSource::PriorDraw);
         }
         let Some(v) = &msg.value else {
             return Ok(());
         };
-        if (drawn || msg.prior_draw) && !msg.observed {
+        if msg.is_prior_draw() {
             // A draw from the prior (the proposal): weighted only through `scale`.
             if self.joint || msg.scale != 1.0 {
                 let lp0 = msg.dist.log_prob(v);
@@ -130,7 +129,7 @@ pub(crate) fn score_given<D: Distribution<R>, R: Real>(
     let raw_f = raw.to_f64();
     if raw_f == f64::NEG_INFINITY {
         msg.log_prob = raw;
-        if msg.observed {
+        if msg.is_observed() {
             *zero_site = Some(msg.addr.site);
         }
         return Err(Error::Pruned);
@@ -251,7 +250,7 @@ impl<R: Real> Handler<R> for Enumerator<R> {
                 }
                 lp
             }
-            Some(v) if msg.prior_draw && !msg.observed => {
+            Some(v) if msg.is_prior_draw() => {
                 // A seeded draw: one point drawn from the prior, weighted only through `scale`
                 // as the sampler weights its draws, so that both runners estimate the same
                 // evidence under `scale`.

@@ -2,7 +2,7 @@
 
 use crate::dist::Distribution;
 use crate::effects::usage::Usage;
-use crate::effects::{Assignment, Handler, Model, Msg};
+use crate::effects::{Assignment, Handler, Model, Msg, ValueSource};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -45,8 +45,10 @@ impl<R: Real, H: Handler<R>> Handler<R> for ConditionHandler<'_, H> {
             && !self.data.is_empty()
             && let Some(i) = self.usage.find(self.data, &msg.addr)
         {
-            msg.value = Some(self.data.typed(i, "condition", &msg.addr)?);
-            msg.observed = true;
+            msg.set_value(
+                self.data.typed(i, "condition", &msg.addr)?,
+                ValueSource::Evidence,
+            );
             self.usage.mark(i);
         }
         self.next.sample(msg)

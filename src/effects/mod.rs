@@ -68,7 +68,7 @@ pub use block::{BlockHandler, Blocked, Hide};
 pub use condition::{ConditionHandler, Conditioned};
 pub use handler::Handler;
 pub use intervene::{InterveneHandler, Intervened};
-pub use message::Msg;
+pub use message::{Msg, ValueSource};
 pub use model::{Model, ModelInfo};
 pub use replay::{ReplayHandler, Replayed};
 pub use scale::{ScaleHandler, Scaled};

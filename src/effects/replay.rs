@@ -3,7 +3,7 @@
 use std::cell::Cell;
 
 use crate::dist::Distribution;
-use crate::effects::{EntryKind, Handler, Model, Msg, Trace};
+use crate::effects::{EntryKind, Handler, Model, Msg, Trace, ValueSource};
 use crate::error::{Error, Result};
 use crate::real::Real;
 use crate::value::SiteValue;
@@ -61,7 +61,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for ReplayHandler<'_, H> {
                     expected: D::Value::TYPE_NAME,
                     got: e.value.type_name(),
                 })?;
-                msg.value = Some(v);
+                msg.set_value(v, ValueSource::Imposed);
             }
         }
         self.next.sample(msg)

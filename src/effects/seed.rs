@@ -3,7 +3,7 @@
 use rand::SeedableRng;
 
 use crate::dist::Distribution;
-use crate::effects::{Handler, Model, Msg};
+use crate::effects::{Handler, Model, Msg, ValueSource};
 use crate::error::Result;
 use crate::real::Real;
 use crate::rng::SiteRng;
@@ -43,8 +43,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for SeedHandler<H> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
         if !msg.blocked && msg.value.is_none() && msg.intervention.is_none() {
-            msg.value = Some(msg.dist.sample(&mut self.rng));
-            msg.prior_draw = true;
+            msg.set_value(msg.dist.sample(&mut self.rng), ValueSource::PriorDraw);
         }
         self.next.sample(msg)
     }

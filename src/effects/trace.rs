@@ -158,7 +158,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for TraceHandler<'_, H> {
             (Some(iv), v) => (
                 iv.to_value(),
                 EntryKind::Intervened,
-                if msg.observed {
+                if msg.is_observed() {
                     v.as_ref().map(SiteValue::to_value)
                 } else {
                     None
@@ -166,7 +166,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for TraceHandler<'_, H> {
             ),
             (None, Some(v)) => (
                 v.to_value(),
-                if msg.observed {
+                if msg.is_observed() {
                     EntryKind::Observed
                 } else {
                     EntryKind::Latent

@@ -52,7 +52,7 @@ use crate::dist::Distribution;
 use crate::effects::usage::Usage;
 use crate::effects::{
     Addr, Assignment, BlockHandler, ConditionHandler, Graph, Handler, Hide, InterveneHandler,
-    Model, ModelInfo, Msg, SiteInfo,
+    Model, ModelInfo, Msg, SiteInfo, ValueSource,
 };
 use crate::error::{Error, Result};
 use crate::real::Real;
@@ -144,11 +144,11 @@ pub(crate) struct Predict<'a, H> {
 impl<R: Real, H: Handler<R>> Handler<R> for Predict<'_, H> {
     #[inline]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        if msg.observed && msg.intervention.is_none() {
+        if msg.is_observed() && msg.intervention.is_none() {
             // Observations are the factual world's evidence, already scored there; their
             // counterparts in the counterfactual world are unobserved.
             msg.value = None;
-            msg.observed = false;
+            msg.source = ValueSource::Unset;
         }
         if msg.intervention.is_none()
             && let Some((_, v)) = self.values.iter().find(|(a, _)| *a == msg.addr)

@@ -280,7 +280,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
                 }
                 other => other?,
             }
-            if msg.prior_draw && !msg.observed && msg.intervention.is_none() {
+            if msg.is_prior_draw() && msg.intervention.is_none() {
                 return Err(Error::MissingParameter {
                     site: msg.addr.to_string(),
                 });
