@@ -67,17 +67,17 @@ fn snapshot_transition_tables() {
         ("free_0_1", Pos::new(0, 1)),
     ] {
         for a in Action::ALL {
-            let name = a.name().to_lowercase();
+            let name = a.label().to_lowercase();
             insta::assert_yaml_snapshot!(
                 format!("do_{name}_{tag}"),
                 do_table(&world, s, a)
-                    .titled(format!("P(ΔS | S = {s}, do(A = {}))", a.name()))
+                    .titled(format!("P(ΔS | S = {s}, do(A = {}))", a.label()))
                     .rounded(4)
             );
             insta::assert_yaml_snapshot!(
                 format!("see_{name}_{tag}"),
                 see_table(&world, s, a)
-                    .titled(format!("P(ΔS | S = {s}, A = {})", a.name()))
+                    .titled(format!("P(ΔS | S = {s}, A = {})", a.label()))
                     .rounded(4)
             );
         }

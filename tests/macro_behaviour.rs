@@ -236,3 +236,31 @@ fn a_model_type_can_be_named() {
     let q = m.enumerate().unwrap();
     assert!((q.probability(|x| *x == 11) - 1.0 / 3.0).abs() < 1e-12);
 }
+
+/// A derived category: its values in declaration order and their labels.
+#[derive(Category, Clone, Copy, Debug, PartialEq)]
+enum Weather {
+    Sun,
+    #[category(label = "light rain")]
+    Drizzle,
+    Storm,
+}
+
+#[test]
+fn a_derived_category_lists_its_values_and_labels() {
+    assert_eq!(
+        Weather::ALL,
+        [Weather::Sun, Weather::Drizzle, Weather::Storm]
+    );
+    let labels: Vec<&str> = Weather::ALL.iter().map(|w| w.label()).collect();
+    assert_eq!(labels, ["Sun", "light rain", "Storm"]);
+    for (i, w) in Weather::ALL.into_iter().enumerate() {
+        assert_eq!(w.index(), i);
+        assert_eq!(Weather::from_index(i), Some(w));
+    }
+    assert_eq!(Weather::from_index(3), None);
+    assert_eq!(<Weather as Category>::COUNT, Some(3));
+    // The label is the one a value shows in query results.
+    let v = Weather::Drizzle.to_value();
+    assert_eq!(v.to_string(), "light rain");
+}

@@ -113,7 +113,7 @@ fn print_tables(title: &str, rows: &[(&str, [[f64; 4]; 4])]) {
     println!();
     for a in Action::ALL {
         for (label, t) in rows {
-            print!("  {:<7}{:<20}", a.name(), label);
+            print!("  {:<7}{:<20}", a.label(), label);
             for p in t[a as usize] {
                 print!("{p:>9.4}");
             }
@@ -747,12 +747,12 @@ where
                 .iter()
                 .find(|t| t.next == world.goal())
                 .map_or(0.0, |t| t.prob);
-            goal.push(format!("{} {p:.3}", a.name()));
+            goal.push(format!("{} {p:.3}", a.label()));
         }
         println!(
             "    reflex {:<5} → chooses {:<5}  P(goal next | reflex, do(a)): {}",
-            reflex.name(),
-            chosen.name(),
+            reflex.label(),
+            chosen.label(),
             goal.join(", ")
         );
     }

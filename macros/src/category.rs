@@ -58,7 +58,9 @@ fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
         labels.push(label);
     }
     let name = &input.ident;
+    let vis = &input.vis;
     let name_str = name.to_string();
+    let all_doc = format!("Every `{name_str}`, in index order.");
     let count = idents.len();
     let indices: Vec<usize> = (0..count).collect();
     Ok(quote! {
@@ -72,8 +74,14 @@ fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
                 };
                 &TYPE
             };
-            #[doc(hidden)]
-            const __CARDESPOT_ALL: [#name; #count] = [#(#name::#idents),*];
+            #[doc = #all_doc]
+            #vis const ALL: [#name; #count] = [#(#name::#idents),*];
+
+            /// The value's label: its variant's name, or its `#[category(label = "...")]`.
+            #[inline]
+            #vis fn label(self) -> &'static str {
+                Self::__CARDESPOT_TYPE.labels[::cardespot::value::Category::index(self)]
+            }
         }
         impl ::cardespot::value::SiteValue for #name {
             const TYPE_NAME: &'static str = #name_str;
@@ -107,7 +115,7 @@ fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
             }
             #[inline]
             fn from_index(i: usize) -> ::core::option::Option<Self> {
-                Self::__CARDESPOT_ALL.get(i).copied()
+                Self::ALL.get(i).copied()
             }
         }
     })

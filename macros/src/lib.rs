@@ -22,7 +22,17 @@ pub fn model(attr: TokenStream, item: TokenStream) -> TokenStream {
     model::expand(attr.into(), item.into()).into()
 }
 
-/// Implements `SiteValue` and `Category` for a fieldless enum, so categorical sites can hold it.
+/// Implements `SiteValue` and `Category` for a fieldless enum, so categorical sites can hold it,
+/// and adds two inherent items with the enum's visibility: `ALL`, every value in declaration
+/// (index) order, and `label(self)`, the variant's name or the text given with
+/// `#[category(label = "...")]` (what query results print).
+///
+/// ```ignore
+/// #[derive(Category, Clone, Copy, Debug, PartialEq)]
+/// enum Weather { Sun, #[category(label = "light rain")] Drizzle }
+/// assert_eq!(Weather::ALL, [Weather::Sun, Weather::Drizzle]);
+/// assert_eq!(Weather::Drizzle.label(), "light rain");
+/// ```
 #[proc_macro_derive(Category, attributes(category))]
 pub fn derive_category(input: TokenStream) -> TokenStream {
     category::expand(input.into()).into()

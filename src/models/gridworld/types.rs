@@ -22,23 +22,10 @@ pub enum Action {
 }
 
 impl Action {
-    /// All actions, in index order.
-    pub const ALL: [Action; 4] = [Action::Right, Action::Up, Action::Left, Action::Down];
-
     /// The heading in quarter turns (0 = +x, 1 = +y, …).
     #[inline]
     pub fn quarter_turns(self) -> i32 {
         self as i32
-    }
-
-    /// The upper-case name the paper uses.
-    pub fn name(self) -> &'static str {
-        match self {
-            Action::Right => "RIGHT",
-            Action::Up => "UP",
-            Action::Left => "LEFT",
-            Action::Down => "DOWN",
-        }
     }
 }
 
@@ -57,13 +44,6 @@ pub enum OrientationError {
 }
 
 impl OrientationError {
-    /// All values, in index order.
-    pub const ALL: [OrientationError; 3] = [
-        OrientationError::Minus90,
-        OrientationError::Zero,
-        OrientationError::Plus90,
-    ];
-
     /// The error in quarter turns (−1, 0, +1).
     #[inline]
     pub fn quarter_turns(self) -> i32 {
@@ -112,9 +92,6 @@ pub enum Shift {
 }
 
 impl Shift {
-    /// All shifts, in index order.
-    pub const ALL: [Shift; 4] = [Shift::East, Shift::North, Shift::West, Shift::South];
-
     /// The shift along a heading given in quarter turns (any integer).
     #[inline]
     pub fn from_quarter_turns(q: i32) -> Shift {
