@@ -734,8 +734,16 @@ fn expand_fn(mut func: ItemFn, type_name: Option<Ident>) -> Result<TokenStream, 
     }
     rw.env.pop();
     errors.append(&mut rw.errors);
-    if !errors.is_empty() {
+    // On an error in the body the model type is still emitted, with no sites and a body that
+    // never runs, so that only the culprit is reported and not every use of the model. An
+    // argument that could not become a field changes the signature: then nothing is emitted.
+    let failed = !errors.is_empty();
+    if failed && fields.len() != sig.inputs.len() {
         return Err(errors);
+    }
+    if failed {
+        rw.sites.clear();
+        rw.output_deps = Deps::default();
     }
 
     // Generics of the struct: the function's, plus the named elided lifetimes.
@@ -799,7 +807,11 @@ fn expand_fn(mut func: ItemFn, type_name: Option<Ident>) -> Result<TokenStream, 
     let out_parents = out_parents.into_iter();
 
     let block = &func.block;
-    let body = if fallible {
+    let body = if failed {
+        quote!(::core::unreachable!(
+            "`#[model]` reported a compile error in this function"
+        ))
+    } else if fallible {
         quote!(#block)
     } else {
         quote!(::core::result::Result::Ok(#block))
@@ -808,7 +820,10 @@ fn expand_fn(mut func: ItemFn, type_name: Option<Ident>) -> Result<TokenStream, 
         "The model built by [`{fn_name_str}`] (`#[model]`): its bound arguments. Run it with a handler stack or an inference runner."
     );
 
+    let reported = errors.iter().map(syn::Error::to_compile_error);
     Ok(quote! {
+        #(#reported)*
+
         #[doc = #doc_struct]
         #[derive(Clone, Copy)]
         #vis struct #struct_name #impl_g #where_c {
