@@ -127,6 +127,7 @@ pub mod learn;
 pub mod models;
 pub mod planner;
 pub mod pomdp;
+pub mod progress;
 pub mod real;
 pub mod rng;
 pub mod value;

@@ -100,3 +100,66 @@ fn evaluation_is_thread_count_independent() {
         one.mean
     );
 }
+
+/// Counts what an observer hears, from any thread.
+#[derive(Default)]
+struct Counter {
+    total: std::sync::atomic::AtomicU64,
+    done: std::sync::atomic::AtomicU64,
+    finished: std::sync::atomic::AtomicBool,
+}
+
+impl cardespot::progress::Progress for Counter {
+    fn start(&self, total: u64, unit: &'static str) {
+        assert_eq!(unit, "episodes");
+        self.total
+            .store(total, std::sync::atomic::Ordering::Relaxed);
+    }
+    fn advance(&self, n: u64, _note: &str) {
+        self.done.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+    }
+    fn finish(&self) {
+        self.finished
+            .store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+#[test]
+fn an_evaluation_reports_every_episode_to_its_observer() {
+    use std::sync::atomic::Ordering;
+    let rs = RockSample::new(4, 4).unwrap();
+    let cfg = DespotConfig {
+        scenarios: 20,
+        lambda: 0.0,
+        budget: Budget::Trials(5),
+        ..DespotConfig::default()
+    };
+    let upper = MdpUpperBound::new(&rs).unwrap();
+    let sim = SimConfig {
+        max_steps: 10,
+        ..SimConfig::default()
+    };
+    let seeds = [1, 2, 3, 4, 5];
+    let counter = Counter::default();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let episodes = pool
+        .install(|| {
+            cardespot::pomdp::evaluate_seeds(
+                &rs,
+                &rs,
+                || Despot::new(cfg, RockSampleEastBound, upper.clone()).unwrap(),
+                ExactUpdater::new,
+                &seeds,
+                &sim,
+                &counter,
+            )
+        })
+        .unwrap();
+    assert_eq!(episodes.len(), 5);
+    assert_eq!(counter.total.load(Ordering::Relaxed), 5);
+    assert_eq!(counter.done.load(Ordering::Relaxed), 5);
+    assert!(counter.finished.load(Ordering::Relaxed));
+}

@@ -729,3 +729,47 @@ fn a_discrete_confounder_summed_out_per_record_recovers_the_causal_slope() {
     assert!((slope - 0.5).abs() < 0.2, "slope {slope} (naive {naive})");
     assert!((effect - 1.0).abs() < 0.25, "effect of u {effect}");
 }
+
+#[test]
+fn the_learner_reports_its_steps_to_an_observer() {
+    use std::sync::Mutex;
+    /// Records every call.
+    #[derive(Default)]
+    struct Log(Mutex<(u64, u64, Vec<String>, bool)>);
+    impl cardespot::progress::Progress for Log {
+        fn start(&self, total: u64, unit: &'static str) {
+            assert_eq!(unit, "steps");
+            self.0.lock().unwrap().0 = total;
+        }
+        fn advance(&self, n: u64, note: &str) {
+            let mut l = self.0.lock().unwrap();
+            l.1 += n;
+            l.2.push(note.to_string());
+        }
+        fn finish(&self) {
+            self.0.lock().unwrap().3 = true;
+        }
+    }
+    let world = Grid::paper();
+    let data = generate(&world, 2_000, 0.5, 3).unwrap();
+    let cfg = MapConfig {
+        steps: 120,
+        ..MapConfig::default()
+    };
+    let log = Log::default();
+    let fit = cardespot::learn::fit_map_observed(
+        &grid_learner::<Var>(&world, 0.5),
+        &data.group(),
+        &cfg,
+        &log,
+    )
+    .unwrap();
+    let (total, done, notes, finished) = log.0.into_inner().unwrap();
+    assert_eq!(total, 120);
+    assert_eq!(done, fit.losses.len() as u64);
+    assert_eq!(done, 120);
+    assert!(finished);
+    // Every 50 steps and at the end: steps 0, 50, 100 and the final pass.
+    assert_eq!(notes.len(), 4);
+    assert!(notes.iter().all(|n| n.starts_with("loss ")), "{notes:?}");
+}

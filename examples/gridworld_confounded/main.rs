@@ -434,7 +434,7 @@ where
         ExactUpdater::new,
         &seeds,
         &sim,
-        Some(label),
+        &cardespot::progress::TerminalBar::new(label),
     )?;
     let mut endings = [0; 3];
     let mut routes = [0; 3];

@@ -13,7 +13,6 @@
 //! confounder that varies per record would bias every causal estimate), so it is an
 //! [`Error::UndeclaredParameter`]. A parameter's prior must not depend on a record's values.
 
-use indicatif::{ProgressBar, ProgressStyle};
 use rand::RngExt;
 use smallvec::SmallVec;
 
@@ -269,6 +268,32 @@ fn record_log_lik<M: Model<Var>>(
 ///   setting: zero or too many steps, a batch of 0 or larger than the data, Adam's settings,
 ///   a negative or non-finite `rel_tol`).
 pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Result<Fit> {
+    let progress = crate::progress::terminal_or_quiet(cfg.progress, "learning");
+    fit_map_observed(model, data, cfg, &*progress)
+}
+
+/// [`fit_map`] reporting its steps (and the loss every 50 steps) to `progress` instead of the
+/// bar `cfg.progress` asks for.
+///
+/// # Errors
+/// As [`fit_map`].
+pub fn fit_map_observed<M: Model<Var>>(
+    model: &M,
+    data: &Grouped,
+    cfg: &MapConfig,
+    progress: &dyn crate::progress::Progress,
+) -> Result<Fit> {
+    let fit = fit(model, data, cfg, progress);
+    progress.finish();
+    fit
+}
+
+fn fit<M: Model<Var>>(
+    model: &M,
+    data: &Grouped,
+    cfg: &MapConfig,
+    progress: &dyn crate::progress::Progress,
+) -> Result<Fit> {
     if data.distinct() == 0 || data.total() == 0 {
         return Err(Error::InvalidQuery(
             "the data set is empty (no records, or only groups of count 0)".into(),
@@ -362,16 +387,8 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
     let mut counts: Vec<u64> = vec![0; data.distinct()];
     let mut checked: Vec<bool> = vec![false; data.distinct()];
     let mut converged = false;
-    let bar = if cfg.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let b = ProgressBar::new(cfg.steps as u64);
-        b.set_style(
-            ProgressStyle::with_template("learning {bar:40} {pos}/{len} steps, loss {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    progress.start(cfg.steps as u64, "steps");
+    let mut reported = 0;
 
     // Steps 0..steps update the parameters; one more pass (`last`) only scores every record
     // at the final parameters, so that a last step that made the data impossible is caught.
@@ -431,6 +448,11 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
             return Err(diverged(&state, "the loss", loss.value()));
         }
         if last {
+            // `step` updates were made: the observer hears of the rest.
+            progress.advance(
+                (step - reported) as u64,
+                &format!("loss {:.6}", loss.value()),
+            );
             break;
         }
         tape::gradient_into(loss, &mut adjoint);
@@ -476,8 +498,11 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
             }
         }
         if step % 50 == 0 {
-            bar.set_position(step as u64);
-            bar.set_message(format!("{:.6}", loss.value()));
+            progress.advance(
+                (step - reported) as u64,
+                &format!("loss {:.6}", loss.value()),
+            );
+            reported = step;
         }
         if let Some(tol) = cfg.rel_tol
             && losses.len() >= 2
@@ -489,8 +514,6 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
         }
         step += 1;
     }
-    bar.finish_and_clear();
-
     let params = Params {
         model: graph.model.to_string(),
         params: state

@@ -37,6 +37,6 @@ pub mod transform;
 
 pub use adam::{Adam, AdamConfig};
 pub use data::{Dataset, Grouped};
-pub use map::{Fit, MAX_STEPS, MapConfig, fit_map};
+pub use map::{Fit, MAX_STEPS, MapConfig, fit_map, fit_map_observed};
 pub use params::{FittedParam, ParamValuesHandler, Params, SupportKind, WithParams};
 pub use tape::Var;

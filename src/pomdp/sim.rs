@@ -11,10 +11,8 @@
 //! number of threads (and the order in which episodes finish).
 
 use std::fmt;
-use std::io::IsTerminal;
 use std::time::Duration;
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -595,7 +593,7 @@ where
     let seeds: Vec<u64> = (0..config.episodes as u64)
         .map(|i| config.episode_seed(i))
         .collect();
-    let label = if config.progress { Some("") } else { None };
+    let progress = crate::progress::terminal_or_quiet(config.progress, "");
     let episodes = evaluate_seeds(
         world,
         model,
@@ -603,7 +601,7 @@ where
         make_updater,
         &seeds,
         &config.sim,
-        label,
+        &*progress,
     )?;
     Evaluation::from_episodes(episodes, config.histogram_bins)
 }
@@ -611,8 +609,9 @@ where
 /// Runs one episode per seed in `seeds` (see [`run_episode`]) in parallel on rayon's current
 /// pool and returns them in seed order. Each worker thread builds one planner and one updater
 /// with the factories; results do not depend on the thread count because each episode's
-/// randomness comes from its own seed. `progress` shows a bar with this label on stderr when
-/// stderr is a terminal.
+/// randomness comes from its own seed. `progress` hears of every finished episode (from the
+/// worker threads, in any order): [`Quiet`](crate::progress::Quiet), a
+/// [`TerminalBar`](crate::progress::TerminalBar), or the caller's own observer.
 ///
 /// # Errors
 /// [`Error::InvalidConfig`] for an empty seed list; the first episode error in seed order.
@@ -623,7 +622,7 @@ pub fn evaluate_seeds<W, P, Pl, U, FP, FU>(
     make_updater: FU,
     seeds: &[u64],
     sim: &SimConfig,
-    progress: Option<&str>,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<Vec<EpisodeResult<W::State>>>
 where
     W: Pomdp,
@@ -640,18 +639,7 @@ where
         });
     }
     let n = seeds.len();
-    let target = if progress.is_some() && std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(n as u64), target);
-    let label = progress.unwrap_or("");
-    if let Ok(style) = ProgressStyle::with_template(&format!(
-        "{label:<28} {{bar:40}} {{pos}}/{{len}} episodes [{{elapsed_precise}} < {{eta}}]"
-    )) {
-        bar.set_style(style);
-    }
+    progress.start(n as u64, "episodes");
     // One worker per thread, each with its own planner and updater, pulling episode indices
     // from a shared counter (so at most one planner per thread is alive: `map_init` may
     // build one per job split). Results go to their episode's slot, so the order and the
@@ -674,12 +662,12 @@ where
                     *slots[i]
                         .lock()
                         .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(r);
-                    bar.inc(1);
+                    progress.advance(1, "");
                 }
             });
         }
     });
-    bar.finish_and_clear();
+    progress.finish();
     let mut out = Vec::with_capacity(n);
     for (i, m) in slots.into_iter().enumerate() {
         match m
