@@ -3,7 +3,6 @@
 //! planners' choices.
 
 use cardespot::causal::{CausalStep, Inference, ReflexState, TableEntry};
-use cardespot::models::gridworld::experiment::greedy_policy;
 use cardespot::models::gridworld::learning::true_params;
 use cardespot::models::gridworld::{
     Action, Grid, LearnedDynamics, Pos, grid_problem, grid_step, learned_step,
@@ -13,6 +12,12 @@ use cardespot::planner::{
 };
 use cardespot::pomdp::{FinitePomdp, Pomdp, exact};
 use cardespot::rng::stream;
+
+// The policy a planner executes, from the GridWorld example's report.
+#[path = "../examples/gridworld_confounded/report.rs"]
+#[allow(dead_code)]
+mod report;
+use report::greedy_policy;
 
 fn prob_of(entries: &[TableEntry<Pos, Pos>], next: Pos) -> f64 {
     entries

@@ -7,13 +7,18 @@ use cardespot::dist::{
 use cardespot::learn::tape::{self, Var};
 use cardespot::learn::{AdamConfig, transform};
 use cardespot::learn::{Dataset, MapConfig, Params, WithParams, fit_map};
-use cardespot::models::gridworld::learning::{
-    closed_form_map, data_entropy, generate, grid_learner, interventional_table,
-    observational_table, transition_kl, true_params,
-};
+use cardespot::models::gridworld::learning::{generate, grid_learner, true_params};
 use cardespot::models::gridworld::{Action, Grid};
 use cardespot::prelude::*;
 use nalgebra::{Matrix2, Vector2};
+
+// The GridWorld experiment's scores, from the example that reports them.
+#[path = "../examples/gridworld_confounded/scores.rs"]
+#[allow(dead_code)]
+mod scores;
+use scores::{
+    closed_form_map, data_entropy, interventional_table, observational_table, transition_kl,
+};
 
 /// Checks d f / d θ from the tape against central differences of the f64 version.
 fn check_grad(name: &str, theta: &[f64], f: impl Fn(&[Var]) -> Var) {

@@ -48,8 +48,6 @@ pub(crate) const CAUSAL_REFLEXES: u64 = 0x5245_464c;
 /// seed (index: the action).
 pub(crate) const CAUSAL_PROBE: u64 = 0x5052_4f42;
 
-/// GridWorld experiment: the seed of data set *i* of the learning sweep (index i).
-pub(crate) const GRIDWORLD_DATASETS: u64 = 0x70;
 /// GridWorld experiment: the data generator (index 0: episodes, 1: the model's sampler).
 pub(crate) const GRIDWORLD_DATA: u64 = 0x6461;
 /// LaserTag: the obstacles of a random map (index 0).

@@ -36,7 +36,6 @@
 //! # Ok::<(), cardespot::Error>(())
 //! ```
 
-pub mod experiment;
 mod grid;
 pub mod learning;
 mod problem;

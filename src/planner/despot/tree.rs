@@ -82,6 +82,24 @@ pub(crate) struct ActionNode {
 }
 
 impl<O> BeliefNode<O> {
+    /// A node without bounds or actions yet.
+    fn fresh(parent: u32, depth: u32, obs: Option<O>, start: u32, len: u32) -> Self {
+        Self {
+            parent,
+            depth,
+            obs,
+            start,
+            len,
+            lower: 0.0,
+            upper: 0.0,
+            util: 0.0,
+            default_value: 0.0,
+            default_action: 0,
+            first_q: NONE,
+            n_q: 0,
+        }
+    }
+
     /// The action node above, `None` at the root.
     #[inline]
     pub(crate) fn parent(&self) -> Option<ActionId> {
@@ -196,20 +214,7 @@ impl<O> Tree<O> {
     /// at 0 in the search's arena.
     pub(crate) fn push_root(&mut self, len: u32) -> BeliefId {
         debug_assert!(self.beliefs.is_empty());
-        self.beliefs.push(BeliefNode {
-            parent: NONE,
-            depth: 0,
-            obs: None,
-            start: 0,
-            len,
-            lower: 0.0,
-            upper: 0.0,
-            util: 0.0,
-            default_value: 0.0,
-            default_action: 0,
-            first_q: NONE,
-            n_q: 0,
-        });
+        self.beliefs.push(BeliefNode::fresh(NONE, 0, None, 0, len));
         BeliefId::ROOT
     }
 
@@ -237,20 +242,8 @@ impl<O> Tree<O> {
     /// seeing `obs`, reached by `len` scenarios whose particles are not stored yet.
     pub(crate) fn push_belief(&mut self, q: ActionId, depth: u32, obs: O, len: u32) -> BeliefId {
         let id = self.next_belief();
-        self.beliefs.push(BeliefNode {
-            parent: q.0,
-            depth,
-            obs: Some(obs),
-            start: NONE,
-            len,
-            lower: 0.0,
-            upper: 0.0,
-            util: 0.0,
-            default_value: 0.0,
-            default_action: 0,
-            first_q: NONE,
-            n_q: 0,
-        });
+        self.beliefs
+            .push(BeliefNode::fresh(q.0, depth, Some(obs), NONE, len));
         id
     }
 

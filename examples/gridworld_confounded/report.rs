@@ -1,14 +1,18 @@
-//! Scoring GridWorldConfounded episodes: how they ended and which way the robot went.
+//! Scoring GridWorldConfounded episodes: how they ended, which way the robot went, and the
+//! stationary policy a planner executes. Included by the example and by `tests/causal.rs`.
 
-use crate::error::Result;
-use crate::planner::{Despot, LowerBound, UpperBound};
-use crate::pomdp::{FinitePomdp, ParticleBelief};
+use cardespot::Result;
+use cardespot::models::gridworld::{Grid, Outcome, Pos};
+use cardespot::planner::{Despot, LowerBound, UpperBound};
+use cardespot::pomdp::{FinitePomdp, ParticleBelief};
 
-use super::{Grid, Outcome, Pos};
+/// Key of the per-state search seeds of [`greedy_policy`] (the value the library used when
+/// this code lived there, so the example's figures reproduce).
+const POLICY_STATES: u64 = 0x70;
 
 /// How an episode ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Ending {
+pub(crate) enum Ending {
     /// The robot reached the goal.
     Goal,
     /// It left the grid or hit an occupied cell.
@@ -19,7 +23,7 @@ pub enum Ending {
 
 /// Which way the robot went.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Route {
+pub(crate) enum Route {
     /// Up the left column, through the influence cell (0,2).
     LeftColumn,
     /// The right-hand detour: it entered the rightmost column and never the influence cell.
@@ -30,7 +34,7 @@ pub enum Route {
 
 /// How an episode in `world` that visited the cells `states` (the start first) ended;
 /// `terminated` says whether its last step ended it.
-pub fn ending(world: &Grid, states: &[Pos], terminated: bool) -> Ending {
+pub(crate) fn ending(world: &Grid, states: &[Pos], terminated: bool) -> Ending {
     match states.last().map(|s| world.outcome(*s)) {
         Some(Outcome::Goal) if terminated => Ending::Goal,
         Some(Outcome::Collision) if terminated => Ending::Collision,
@@ -39,7 +43,7 @@ pub fn ending(world: &Grid, states: &[Pos], terminated: bool) -> Ending {
 }
 
 /// Which way an episode that visited the cells `states` went.
-pub fn route(world: &Grid, states: &[Pos]) -> Route {
+pub(crate) fn route(world: &Grid, states: &[Pos]) -> Route {
     let right = world.width() - 1;
     if states.iter().any(|s| world.is_influenced(*s)) {
         Route::LeftColumn
@@ -55,7 +59,7 @@ pub fn route(world: &Grid, states: &[Pos]) -> Route {
 ///
 /// # Errors
 /// The planner's errors.
-pub fn greedy_policy<P, L, U>(
+pub(crate) fn greedy_policy<P, L, U>(
     planner: &mut Despot<P, L, U>,
     model: &P,
     seed: u64,
@@ -73,7 +77,7 @@ where
                 .search(
                     model,
                     &belief,
-                    crate::rng::derive_seed(seed, crate::rng::keys::GRIDWORLD_DATASETS, i as u64),
+                    cardespot::rng::derive_seed(seed, POLICY_STATES, i as u64),
                 )?
                 .action)
         })
