@@ -17,18 +17,18 @@ use crate::real::Real;
 /// probability zero stops the execution with [`Error::Pruned`] and remembers the site.
 pub struct Sampler<G, R: Real = f64> {
     /// The generator.
-    pub rng: G,
+    pub(crate) rng: G,
     /// Σ scaled log-prob of evidence in this execution.
-    pub log_likelihood: R,
+    pub(crate) log_likelihood: R,
     /// Σ scaled log-prob of all non-intervened sites in this execution (when `joint`).
-    pub log_joint: R,
+    pub(crate) log_joint: R,
     /// Whether to score latent sites too (needed for `log_joint`, not for likelihood weighting).
-    pub joint: bool,
+    pub(crate) joint: bool,
     /// The evidence site that ruled the last execution out, if any.
-    pub zero_site: Option<&'static SiteInfo>,
+    pub(crate) zero_site: Option<&'static SiteInfo>,
     /// The most sites one execution may visit ([`DEFAULT_MAX_SITES`] unless set): past it the
     /// execution stops with [`Error::TooManySites`] rather than running on.
-    pub max_sites: usize,
+    pub(crate) max_sites: usize,
     sites: usize,
 }
 
@@ -65,6 +65,28 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
             max_sites: DEFAULT_MAX_SITES,
             sites: 0,
         }
+    }
+
+    /// Σ scaled log-prob of the evidence (and imposed values) in the last execution: its
+    /// log importance weight.
+    #[inline]
+    pub fn log_likelihood(&self) -> R {
+        self.log_likelihood
+    }
+
+    /// Σ scaled log-prob of every non-intervened site in the last execution (when built with
+    /// `joint`; otherwise only the evidence and scaled draws).
+    #[inline]
+    pub fn log_joint(&self) -> R {
+        self.log_joint
+    }
+
+    /// At most `n` sites per execution ([`DEFAULT_MAX_SITES`] by default): past it the
+    /// execution stops with [`Error::TooManySites`] rather than running on.
+    #[must_use]
+    pub fn with_max_sites(mut self, n: usize) -> Self {
+        self.max_sites = n;
+        self
     }
 
     /// Resets the weights for a new execution.
@@ -163,11 +185,11 @@ pub struct Enumerator<R: Real = f64> {
     path: SmallVec<[(usize, usize); 24]>,
     depth: usize,
     /// Σ scaled log-prob of every non-intervened site on this path.
-    pub log_joint: R,
+    pub(crate) log_joint: R,
     /// The evidence site that ruled the last path out, if any.
-    pub zero_site: Option<&'static SiteInfo>,
-    /// The most sites one execution may visit (as [`Sampler::max_sites`]).
-    pub max_sites: usize,
+    pub(crate) zero_site: Option<&'static SiteInfo>,
+    /// The most sites one execution may visit (as the sampler's).
+    pub(crate) max_sites: usize,
     sites: usize,
 }
 
@@ -188,6 +210,19 @@ impl<R: Real> Enumerator<R> {
             max_sites: DEFAULT_MAX_SITES,
             sites: 0,
         }
+    }
+
+    /// Σ scaled log-prob of every non-intervened site on the last path.
+    #[inline]
+    pub fn log_joint(&self) -> R {
+        self.log_joint
+    }
+
+    /// At most `n` sites per execution ([`DEFAULT_MAX_SITES`] by default).
+    #[must_use]
+    pub fn with_max_sites(mut self, n: usize) -> Self {
+        self.max_sites = n;
+        self
     }
 
     /// Prepares the next execution of the current path.

@@ -25,7 +25,7 @@ pub struct Conditioned<M> {
 crate::effects::usage::assignment_combinator!(Conditioned, "condition", "The evidence.");
 
 /// The handler `Conditioned` installs.
-pub struct ConditionHandler<'a, H> {
+pub(crate) struct ConditionHandler<'a, H> {
     data: &'a Assignment,
     usage: &'a Usage,
     next: H,

@@ -25,7 +25,7 @@ pub struct Intervened<M> {
 crate::effects::usage::assignment_combinator!(Intervened, "intervene", "The interventions.");
 
 /// The handler `Intervened` installs.
-pub struct InterveneHandler<'a, H> {
+pub(crate) struct InterveneHandler<'a, H> {
     data: &'a Assignment,
     usage: &'a Usage,
     next: H,
