@@ -20,7 +20,7 @@ pub use weighted::Record;
 
 use rand::SeedableRng;
 
-use crate::effects::{Model, Sampler, Trace, TraceHandler};
+use crate::effects::{Model, ModelInfo, Sampler, Trace, TraceHandler};
 use crate::error::{Error, Result};
 use crate::rng::SiteRng;
 
@@ -29,25 +29,40 @@ use crate::rng::SiteRng;
 /// # Errors
 /// The handlers' errors; [`Error::ZeroEvidence`] when the run hits evidence of probability zero.
 pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> {
+    query(model, || {
+        let mut trace = Trace::new();
+        let mut sampler = Sampler::<SiteRng, f64>::new(SiteRng::seed_from_u64(seed), true);
+        let out = {
+            let mut h = TraceHandler::new(&mut trace, &mut sampler);
+            model.run(&mut h)
+        };
+        match out {
+            Ok(o) => Ok((o, trace)),
+            Err(Error::Pruned) => Err(Error::ZeroEvidence {
+                site: sampler.zero_site.map_or("(none)", |s| s.name).to_string(),
+            }),
+            Err(e) => Err(e),
+        }
+    })
+}
+
+/// The sequence every query follows: the names the handlers give checked against the model's
+/// graph, their per-query bookkeeping reset, the executions (`executions`), then the strict
+/// handlers' check that every named site was visited. An error of the executions (zero
+/// evidence included) ends the query before that check: sites after impossible evidence are
+/// never reached.
+///
+/// # Errors
+/// [`Error::UnknownSite`], the executions' errors, [`Error::SiteNotVisited`].
+pub(crate) fn query<M: ModelInfo, T>(
+    model: &M,
+    executions: impl FnOnce() -> Result<T>,
+) -> Result<T> {
     model.check_names()?;
     model.begin_query();
-    let mut trace = Trace::new();
-    let mut sampler = Sampler::<SiteRng, f64>::new(SiteRng::seed_from_u64(seed), true);
-    let out = {
-        let mut h = TraceHandler::new(&mut trace, &mut sampler);
-        model.run(&mut h)
-    };
-    let out = match out {
-        Ok(o) => o,
-        Err(Error::Pruned) => {
-            return Err(Error::ZeroEvidence {
-                site: sampler.zero_site.map_or("(none)", |s| s.name).to_string(),
-            });
-        }
-        Err(e) => return Err(e),
-    };
+    let out = executions()?;
     model.end_query()?;
-    Ok((out, trace))
+    Ok(out)
 }
 
 /// The runners as methods on every `f64` model.
