@@ -7,7 +7,7 @@ use crate::effects::addr::RepeatCheck;
 use crate::effects::{Enumerator, Model};
 use crate::error::{Error, Result};
 use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
-use crate::infer::weighted::{Record, Recorder, Weighted, ZeroSites};
+use crate::infer::weighted::{Record, Weighted, ZeroSites, run_recorded};
 use crate::infer::{Row, Table};
 use crate::value::{IntoValue, SiteValue, Value};
 
@@ -85,19 +85,14 @@ pub fn enumerate_with<M: Model<f64>>(
             }
             e.reset();
             let start = records.len();
-            repeats.clear();
-            let result = if recording {
-                let mut rec = Recorder {
-                    buf: &mut records,
-                    start,
-                    only: only.as_deref(),
-                    repeats: &mut repeats,
-                    next: &mut e,
-                };
-                model.run(&mut rec)
-            } else {
-                model.run(&mut e)
-            };
+            let result = run_recorded(
+                model,
+                &mut e,
+                recording,
+                &mut records,
+                only.as_deref(),
+                &mut repeats,
+            );
             match result {
                 Ok(out) => {
                     if e.log_joint > f64::NEG_INFINITY {

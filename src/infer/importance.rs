@@ -9,7 +9,7 @@ use crate::effects::addr::RepeatCheck;
 use crate::effects::{Model, Sampler};
 use crate::error::{Error, Result};
 use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
-use crate::infer::weighted::{Record, Recorder, Weighted, ZeroSites};
+use crate::infer::weighted::{Record, Weighted, ZeroSites, run_recorded};
 use crate::infer::{Row, Table};
 use crate::rng::{SiteRng, derive_seed};
 use crate::value::{IntoValue, SiteValue, Value};
@@ -145,19 +145,14 @@ pub fn importance_with<M: Model<f64>>(
         for _ in 0..n {
             sampler.reset();
             let start = records.len();
-            repeats.clear();
-            let result = if recording {
-                let mut rec = Recorder {
-                    buf: &mut records,
-                    start,
-                    only: only.as_deref(),
-                    repeats: &mut repeats,
-                    next: &mut sampler,
-                };
-                model.run(&mut rec)
-            } else {
-                model.run(&mut sampler)
-            };
+            let result = run_recorded(
+                model,
+                &mut sampler,
+                recording,
+                &mut records,
+                only.as_deref(),
+                &mut repeats,
+            );
             match result {
                 Ok(out) => {
                     outputs.push(out);

@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use crate::dist::Distribution;
 use crate::effects::addr::RepeatCheck;
-use crate::effects::{Addr, AddrKey, Graph, Handler, Msg, SiteInfo};
+use crate::effects::{Addr, AddrKey, Graph, Handler, Model, Msg, SiteInfo};
 use crate::error::{Error, Result};
 use crate::infer::{Row, Table};
 use crate::real::Real;
@@ -34,6 +34,36 @@ impl Record {
                 .collect::<Result<Vec<_>>>()
                 .map(Some),
         }
+    }
+}
+
+/// Runs `model` once with the base runner `base`, appending what it records to `records` when
+/// `recording` (only the sites in `only`, if given).
+///
+/// # Errors
+/// The run's errors, and [`Error::DuplicateAddress`] for an address recorded twice in it.
+#[inline(always)]
+pub(crate) fn run_recorded<M: Model<f64>, H: Handler<f64>>(
+    model: &M,
+    base: &mut H,
+    recording: bool,
+    records: &mut Vec<(Addr, Value)>,
+    only: Option<&[&'static SiteInfo]>,
+    repeats: &mut RepeatCheck,
+) -> Result<M::Output> {
+    repeats.clear();
+    if recording {
+        let start = records.len();
+        let mut rec = Recorder {
+            buf: records,
+            start,
+            only,
+            repeats,
+            next: base,
+        };
+        model.run(&mut rec)
+    } else {
+        model.run(base)
     }
 }
 

@@ -373,12 +373,18 @@ impl<P: Pomdp> RolloutPolicy<P> for RandomPolicy {
         _last_action: Option<usize>,
         rng: &mut LazyRng<'_>,
     ) -> Result<usize> {
-        let rng = rng.get();
-        let a = rng.random_range(0..model.num_actions());
-        Ok(match states.first() {
-            Some(s) => legal_or_redraw(model, s, a, rng),
-            None => a,
-        })
+        Ok(random_legal(model, states, rng.get()))
+    }
+}
+
+/// A uniformly random action among those legal in the first of `states` (any action when
+/// there is none).
+#[inline]
+fn random_legal<P: Pomdp>(model: &P, states: &[P::State], rng: &mut SiteRng) -> usize {
+    let a = rng.random_range(0..model.num_actions());
+    match states.first() {
+        Some(s) => legal_or_redraw(model, s, a, rng),
+        None => a,
     }
 }
 
@@ -402,13 +408,7 @@ impl<P: Pomdp> RolloutPolicy<P> for ModelPolicy {
                 crate::pomdp::check_action(model, a)?;
                 Ok(a)
             }
-            None => {
-                let a = rng.random_range(0..model.num_actions());
-                Ok(match states.first() {
-                    Some(s) => legal_or_redraw(model, s, a, rng),
-                    None => a,
-                })
-            }
+            None => Ok(random_legal(model, states, rng)),
         }
     }
 }
