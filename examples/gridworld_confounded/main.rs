@@ -5,7 +5,7 @@
 //!    reactive action is conditioned on, so the confounder's back-door path stays open) and
 //!    interventional P(ΔS | S, do(A = a)), exactly by enumeration and by importance sampling.
 //! 2. The paper's learning experiment: N records ⟨UC, U, A, ΔS⟩ from the ground truth, MAP
-//!    learning of P(U), `P_UC(ΔS` | A, U), `P_0(ΔS` | A) under uniform Dirichlet priors with Adam
+//!    learning of P(U), P_UC(ΔS | A, U), P_0(ΔS | A) under uniform Dirichlet priors with Adam
 //!    (lr 0.01, 5,001 steps), the learned tables (the content of the paper's Fig. 3) and their
 //!    errors; then the same with U hidden, to show what is identifiable without it.
 //! 3. Planning (the paper's Table I and Fig. 4): AR-DESPOT with interventional transitions

@@ -76,7 +76,7 @@ pub(crate) fn closed_form_map(data: &Grouped) -> Params {
     }
 }
 
-/// The interventional relative transition P(ΔS | S ∈ influence, do(A = a)) = Σᵤ P(u) `P_UC(ΔS` | a, u)
+/// The interventional relative transition P(ΔS | S ∈ influence, do(A = a)) = Σᵤ P(u) P_UC(ΔS | a, u)
 /// under a parameter set, for each action.
 pub(crate) fn interventional_table(params: &Params) -> [[f64; 4]; 4] {
     let p_u = params.get("p_u").unwrap_or(&[0.0; 3]);

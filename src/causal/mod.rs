@@ -10,7 +10,7 @@
 //! |---|---|---|
 //! | [`Interventional`] | P(S′, Z \| S, do(A)) by enumeration or importance sampling | one run under `do(A = a)` per step |
 //! | [`Observational`] | P(S′, Z \| S, A = a), conditioning on the action | rejection sampling of runs with A = a |
-//! | [`Counterfactual`] | P(S′_a, `Z_a` \| S, A′ = a′) by the twin-world SCM | the twin-world run, accepted with P(a′) |
+//! | [`Counterfactual`] | P(S′_a, Z_a \| S, A′ = a′) by the twin-world SCM | the twin-world run, accepted with P(a′) |
 //!
 //! A tabulated model is a [`FinitePomdp`](crate::pomdp::FinitePomdp) (exact Bayes beliefs,
 //! the MDP bound, the exact solvers of [`pomdp::exact`](crate::pomdp::exact)); a sampled one
@@ -30,7 +30,7 @@
 //!   reflex's, so choosing `a` is evidence for the confounder values under which the reflex
 //!   picks `a` — a self-delusion that enters both its predictions and its belief updates.
 //! - **Counterfactual** feels its reflex a′ before acting (an observation: the reflex is drawn
-//!   from the SCM, by the world too) and predicts P(S′_a, `Z_a` | s, A′ = a′): the reflex is
+//!   from the SCM, by the world too) and predicts P(S′_a, Z_a | s, A′ = a′): the reflex is
 //!   real evidence about the step's confounders, which it then overrides.
 //!
 //! **Persistent confounders.** A confounder that lasts over steps (a regime, wind, a worn

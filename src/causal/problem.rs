@@ -552,7 +552,7 @@ impl<S, A, F, O, R, T, U, G> CausalProblem<S, A, F, O, R, T, U, G> {
         Semantic::new(self)
     }
 
-    /// Counterfactual semantics, P(S′_a, `Z_a` | S, A′ = a′), the reflex felt first.
+    /// Counterfactual semantics, P(S′_a, Z_a | S, A′ = a′), the reflex felt first.
     pub fn counterfactual(&self) -> Semantic<'_, Self, Counterfactual>
     where
         O: Observation<S, A>,
@@ -652,7 +652,7 @@ pub trait CausalStep: Clone + Sync {
         Semantic::new(self)
     }
 
-    /// Counterfactual semantics, P(S′_a, `Z_a` | S, A′ = a′), the reflex felt first.
+    /// Counterfactual semantics, P(S′_a, Z_a | S, A′ = a′), the reflex felt first.
     fn counterfactual(&self) -> Semantic<'_, Self, Counterfactual> {
         Semantic::new(self)
     }

@@ -42,7 +42,7 @@ pub struct Interventional;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Observational;
 
-/// P(S′_a, `Z_a` | S, A′ = a′): the agent first feels its reflex a′ (the action the reflex
+/// P(S′_a, Z_a | S, A′ = a′): the agent first feels its reflex a′ (the action the reflex
 /// would take, drawn from the SCM), then chooses `a`; the step is the counterfactual "had I
 /// done `a`, given that my reflex was `a′`" (Zhang & Bareinboim), by a twin-world SCM that
 /// shares every site the action cannot affect (see

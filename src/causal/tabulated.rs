@@ -640,7 +640,7 @@ impl<P: Tabular> TabulatedPomdp<P, Counterfactual> {
         Ok(out)
     }
 
-    /// The outcomes of action `a` from `s` after the reflex `reflex`: P(S′_a, `Z_a` | s, A′ =
+    /// The outcomes of action `a` from `s` after the reflex `reflex`: P(S′_a, Z_a | s, A′ =
     /// reflex) (the successor's reflex is not included).
     ///
     /// # Errors

@@ -12,7 +12,7 @@
 //! | X = M2 | 0.50 | 0.10 | 0.20 | 0.40 |
 //!
 //! Playing one's intent wins 15% of the time; either machine under randomisation (`do(X)`)
-//! wins 30%; choosing by the counterfactual E[`Y_x` | I = i], which here means playing the
+//! wins 30%; choosing by the counterfactual E[Y_x | I = i], which here means playing the
 //! machine one did *not* intend, wins 45% (a margin of 0.15 over the best interventional
 //! policy).
 
@@ -79,7 +79,7 @@ fn one(site: &str, v: impl SiteValue) -> Result<Assignment> {
 
 /// The exact expected payouts of three policies: playing one's intent (observational), the
 /// best fixed machine under `do(X)` (interventional), and the best machine for each intent by
-/// the counterfactual E[`Y_x` | I = i] (counterfactual).
+/// the counterfactual E[Y_x | I = i] (counterfactual).
 ///
 /// # Errors
 /// Only if enumeration fails (it does not for valid rates).

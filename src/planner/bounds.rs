@@ -1,7 +1,7 @@
 //! Lower and upper bounds on the value of a DESPOT node.
 //!
 //! A bound sees the particles of one node (their states and scenario indices) and returns a
-//! **weighted** value, `Σ_i` w·V(i) with w = 1/K the weight of one scenario, *not* discounted
+//! **weighted** value, Σ_i w·V(i) with w = 1/K the weight of one scenario, *not* discounted
 //! to the root: the planner multiplies by γ^depth. A lower bound also returns an action (the
 //! node's default action l₀; the planner falls back to it at the root).
 //!

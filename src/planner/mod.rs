@@ -10,15 +10,15 @@
 //! - **Scenarios.** At each search K states are drawn from the belief by systematic
 //!   resampling and shuffled; scenario *i* at depth *d* steps with the generator
 //!   `crate::rng::stream(seed, i, d)`, the same for every action tried at a node.
-//! - **Bounds**, all stored weighted (|`Φ_b|/K`) and discounted to the root (γ^Δ), the paper's
-//!   RWDU: at a new belief node l = l₀ = `γ^Δ·L(Φ_b)` with L a [`LowerBound`], U = `γ^Δ·U(Φ_b)`
+//! - **Bounds**, all stored weighted (|Φ_b|/K) and discounted to the root (γ^Δ), the paper's
+//!   RWDU: at a new belief node l = l₀ = γ^Δ·L(Φ_b) with L a [`LowerBound`], U = γ^Δ·U(Φ_b)
 //!   with U an [`UpperBound`], μ = U − λ; μ := l when μ < l or at depth D − 1. An action node
 //!   pays ρ = γ^Δ Σ w r − λ and sums its children.
 //! - **Trials** descend to the action with the largest μ (first on ties) and then to the
-//!   child with the largest weighted excess uncertainty WEU(b) = (μ − l)(b) − `ξ·|Φ_b|/K·(μ` −
+//!   child with the largest weighted excess uncertainty WEU(b) = (μ − l)(b) − ξ·|Φ_b|/K·(μ −
 //!   l)(b₀) (the later child on ties), expanding every action of a leaf that is
 //!   [legal](crate::pomdp::Pomdp::legal) in all its particles, while depth < D and WEU > 0;
-//!   then back up: belief nodes take max(l₀, `max_a` ·), action nodes ρ + Σ children; lower
+//!   then back up: belief nodes take max(l₀, max_a ·), action nodes ρ + Σ children; lower
 //!   bounds only rise, upper bounds only fall.
 //! - **Budget**: trials (deterministic) or wall time, a trial cap, and the root gap ε₀.
 //! - **Root action**: the largest action lower bound, lowest index on ties, unless the

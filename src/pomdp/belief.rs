@@ -4,7 +4,7 @@
 //! [`BeliefUpdater`]:
 //!
 //! - [`ExactUpdater`] — exact Bayes over the enumerated states of a [`FinitePomdp`]:
-//!   b′(s′) ∝ P(z | s′, a) · `Σ_s` b(s) P(s′ | s, a). Exact, deterministic and cheap whenever the
+//!   b′(s′) ∝ P(z | s′, a) · Σ_s b(s) P(s′ | s, a). Exact, deterministic and cheap whenever the
 //!   belief's support is small (Tag, RockSample, Tiger); the C++ Tag example does the same.
 //! - [`ParticleFilter`] — for models that cannot be enumerated: a belief with fewer than `n`
 //!   particles is first drawn out to `n`; every particle is stepped with the updater's stream

@@ -73,7 +73,7 @@ impl FiniteHorizon {
 }
 
 /// Finite-horizon value iteration on the fully observed MDP at the model's discount:
-/// V*_t(s) = `max_a` Σ p (r + γ V*_{t+1}(s′)), terminal successors contributing only their
+/// V*_t(s) = max_a Σ p (r + γ V*_{t+1}(s′)), terminal successors contributing only their
 /// reward.
 ///
 /// ```
@@ -275,7 +275,7 @@ pub struct PomdpValue {
 
 /// The optimal expected discounted return over `horizon` steps of a POMDP, from its initial
 /// belief (split by the initial observation, if the model has one), by exact value iteration
-/// over the reachable beliefs (memoised): V(b, t) = `max_a` [R(b, a) + γ `Σ_z` P(z | b, a) `V(b_z`,
+/// over the reachable beliefs (memoised): V(b, t) = max_a [R(b, a) + γ Σ_z P(z | b, a) V(b_z,
 /// t + 1)]. Exponential in the horizon in the worst case: for small models.
 ///
 /// ```

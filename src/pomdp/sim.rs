@@ -99,9 +99,9 @@ pub enum Termination {
 pub struct EpisodeResult<S> {
     /// The episode's seed.
     pub seed: u64,
-    /// `Σ_t` γ^t `r_t`.
+    /// Σ_t γ^t r_t.
     pub discounted_return: f64,
-    /// `Σ_t` `r_t`.
+    /// Σ_t r_t.
     pub total_reward: f64,
     /// Steps taken.
     pub steps: usize,

@@ -1,9 +1,9 @@
 //! The exact value of the (episodic) Tiger problem, shared by the planner tests.
 //!
 //! Value iteration over beliefs: after listening, a belief is determined by the difference n
-//! of "heard left" and "heard right" counts, and opening ends the episode, so `V_h(p)` =
-//! max(open-left, open-right, −1 + γ `Σ_z` P(z | p) V_{`h−1}(p_z)`) is computed exactly by
-//! recursion for a horizon h long enough (200) that `V_h` has converged to 1e-12. The same
+//! of "heard left" and "heard right" counts, and opening ends the episode, so V_h(p) =
+//! max(open-left, open-right, −1 + γ Σ_z P(z | p) V_{h−1}(p_z)) is computed exactly by
+//! recursion for a horizon h long enough (200) that V_h has converged to 1e-12. The same
 //! recursion gives the second moment of the optimal policy's return, hence its standard
 //! deviation σ.
 

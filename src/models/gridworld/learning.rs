@@ -6,7 +6,7 @@
 //! A record is ⟨UC, U, A, ΔS⟩: whether the robot was in the influence cell, the orientation
 //! error (observed by the survey team's extra sensor), the reactive action and the relative
 //! transition. The learning model [`grid_learner`] has the same causal structure as the truth,
-//! with P(U), `P_UC(ΔS` | A, U) and `P_0(ΔS` | A) unknown categoricals under uniform Dirichlet
+//! with P(U), P_UC(ΔS | A, U) and P_0(ΔS | A) unknown categoricals under uniform Dirichlet
 //! priors; the robot's reflex P(A | U) is its own, known rule.
 
 use smallvec::SmallVec;
@@ -26,7 +26,7 @@ use super::{Action, Grid, OrientationError, Pos, Shift, grid_step};
 /// The columns of a GridWorld record.
 pub const COLUMNS: [&str; 4] = ["uc", "u", "a", "delta"];
 
-/// The learning model: unknown P(U), `P_UC(ΔS` | A, U), `P_0(ΔS` | A) with uniform Dirichlet
+/// The learning model: unknown P(U), P_UC(ΔS | A, U), P_0(ΔS | A) with uniform Dirichlet
 /// priors; `uc_share` is the survey's known share of records taken in the influence cell.
 #[model]
 pub fn grid_learner<R: Real>(world: &Grid, uc_share: f64) -> Shift {

@@ -44,7 +44,7 @@ where
         .discount(0.95)
 }
 
-/// Learned dynamics: P̂(U), `P̂_UC(ΔS` | A, U) and `P̂_0(ΔS` | A) as categoricals.
+/// Learned dynamics: P̂(U), P̂_UC(ΔS | A, U) and P̂_0(ΔS | A) as categoricals.
 #[derive(Clone, Debug)]
 pub struct LearnedDynamics {
     p_u: Categorical<OrientationError>,

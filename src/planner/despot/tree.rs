@@ -2,16 +2,16 @@
 //! (backup, blockers, gap closing, the trial's descent rules).
 //!
 //! Every value is **weighted and discounted to the root** (the C++ code's RWDU): a belief
-//! node's bounds are `γ^Δ·|Φ_b|/K` times its per-scenario bounds, an action node's reward
+//! node's bounds are γ^Δ·|Φ_b|/K times its per-scenario bounds, an action node's reward
 //! ρ = γ^Δ Σ w r − λ. The tree never evaluates a bound or steps a model; the search does, and
 //! writes the bounds of the fresh nodes it creates with [`Tree::push_belief`] and
 //! [`Tree::push_action`].
 
-/// The index of a belief node (`VNode`) in its tree.
+/// The index of a belief node (VNode) in its tree.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub(crate) struct BeliefId(pub(crate) u32);
 
-/// The index of an action node (`QNode`) in its tree.
+/// The index of an action node (QNode) in its tree.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub(crate) struct ActionId(pub(crate) u32);
 
@@ -47,7 +47,7 @@ pub(crate) struct BeliefNode<O> {
     /// Where the node's particles start in the search's particle arena (`NONE` until the node
     /// is expanded: see the search's `materialise`).
     pub(crate) start: u32,
-    /// The number of scenarios |`Φ_b`| reaching the node.
+    /// The number of scenarios |Φ_b| reaching the node.
     pub(crate) len: u32,
     /// The lower bound l (monotone: it only rises).
     pub(crate) lower: f64,
@@ -63,7 +63,7 @@ pub(crate) struct BeliefNode<O> {
     n_q: u32,
 }
 
-/// An action node (`QNode`).
+/// An action node (QNode).
 #[derive(Debug, Clone)]
 pub(crate) struct ActionNode {
     parent: u32,
@@ -300,7 +300,7 @@ impl<O> Tree<O> {
         r.map(ActionId)
     }
 
-    /// The weighted excess uncertainty of `v`: (μ − l)(v) − `ξ·|Φ_v|/K·(μ` − l)(root).
+    /// The weighted excess uncertainty of `v`: (μ − l)(v) − ξ·|Φ_v|/K·(μ − l)(root).
     #[inline]
     pub(crate) fn weu(&self, v: BeliefId, xi: f64, scenarios: usize) -> f64 {
         let n = &self.beliefs[v.at()];
