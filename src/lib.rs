@@ -101,7 +101,8 @@
 //! | [`pomdp`] | the `Pomdp` trait, particle beliefs, MDP value iteration, exact POMDP solvers, the episode simulator and parallel evaluation |
 //! | [`causal`] | the SCM–POMDP bridge: a `#[model]` step as a POMDP with interventional, observational or counterfactual transitions, tabulated or sampled |
 //! | [`planner`] | AR-DESPOT (scenarios, bounds, trials, regularisation by blockers, anytime budgets) and POMCP (UCB1, tree reuse, reinvigorated particle beliefs) |
-//! | [`models`] | ready models: GridWorldConfounded, Tiger, Tag, RockSample(n, k) |
+//! | [`models`] | ready models: GridWorldConfounded, Tiger, Tag, LaserTag, RockSample(n, k), the greedy casino |
+//! | [`progress`] | observers of long runs (an evaluation's episodes, the learner's steps) |
 //!
 //! ## Design notes
 //!

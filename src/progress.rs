@@ -28,14 +28,17 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// An observer of a run's progress. Every method has an empty default; the observer is shared
-/// by the worker threads of a parallel run, hence `Sync`.
+/// by the worker threads of a parallel run, hence `Sync`. A run calls `start` once, then
+/// `advance`, then `finish` once, on success and on error alike (a run refused before it
+/// starts calls neither).
 pub trait Progress: Sync {
     /// The run starts: `total` units of `unit` ("episodes", "steps").
     fn start(&self, total: u64, unit: &'static str) {
         let _ = (total, unit);
     }
 
-    /// `n` more units are done; `note` is a short status (the learner's loss), or empty.
+    /// `n` more units are done (possibly 0, to update the note); `note` is a short status (the
+    /// learner's loss), or empty.
     fn advance(&self, n: u64, note: &str) {
         let _ = (n, note);
     }
@@ -70,8 +73,9 @@ impl TerminalBar {
 
 impl Progress for TerminalBar {
     fn start(&self, total: u64, unit: &'static str) {
+        // A bar may serve several runs: each starts afresh (position, clock, visibility).
+        self.bar.reset();
         self.bar.set_length(total);
-        self.bar.set_position(0);
         let label = &self.label;
         if let Ok(style) = ProgressStyle::with_template(&format!(
             "{label:<28} {{bar:40}} {{pos}}/{{len}} {unit} {{msg}} [{{elapsed_precise}} < {{eta}}]"

@@ -669,6 +669,9 @@ fn expand_fn(mut func: ItemFn, type_name: Option<Ident>) -> Result<TokenStream, 
                             &pt.ty,
                             "`impl Trait` arguments are not supported in a model: use a named generic parameter",
                         ));
+                        // Not a field: the model type is then not emitted (its field could not
+                        // have this type).
+                        continue;
                     }
                     namer.visit_type_mut(&mut ty);
                     fields.push((pi.ident.clone(), ty, pi.mutability.is_some()));

@@ -67,8 +67,8 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
         }
     }
 
-    /// Σ scaled log-prob of the evidence (and imposed values) in the last execution: its
-    /// log importance weight.
+    /// Σ scaled log-prob of the evidence (and imposed values) in the last execution, plus
+    /// (s − 1)·log p for each prior draw under `scale(s)`: its log importance weight.
     #[inline]
     pub fn log_likelihood(&self) -> R {
         self.log_likelihood

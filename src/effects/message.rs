@@ -8,13 +8,14 @@ use crate::real::Real;
 ///
 /// | source | set by | weight |
 /// |---|---|---|
-/// | `Unset` | nobody yet | the base runner draws (sampler) or enumerates a value |
+/// | `Unset` | nobody yet (the enumerator's support point keeps it) | the base runner draws (sampler) or enumerates a value |
 /// | `PriorDraw` | `seed`, the sampler | none of its own: a draw from the proposal (only `scale` adds `(s − 1)·log p`) |
 /// | `Imposed` | `replay` | `scale · log p(value)`, but the value is not evidence |
 /// | `Evidence` | `condition`, `observe!` | `scale · log p(value)`; traced as `Observed` |
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum ValueSource {
-    /// No value yet.
+    /// No value yet (also a value the enumerator chose from the support).
     #[default]
     Unset,
     /// Drawn from the site's own distribution.

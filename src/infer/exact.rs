@@ -61,77 +61,75 @@ pub fn enumerate_with<M: Model<f64>>(
     model: &M,
     opts: EnumerateOptions,
 ) -> Result<Exact<M::Output>> {
-    let (outputs, log_w, records, ranges) = super::query(model, || {
-        let mut e = Enumerator::<f64>::new();
-        e.max_sites = opts.max_sites;
-        let per_execution = std::mem::size_of::<M::Output>()
-            + std::mem::size_of::<f64>()
-            + std::mem::size_of::<(u32, u32)>();
-        let mut outputs = Vec::new();
-        let mut log_w = Vec::new();
-        let mut records = Vec::new();
-        let mut ranges = Vec::new();
-        let recording = opts.record != Record::Nothing;
-        let mut repeats = RepeatCheck::default();
-        let only = opts.record.resolve(model.graph())?;
-        let mut zero_sites = ZeroSites::default();
-        let mut executions = 0usize;
-        loop {
-            executions += 1;
-            if executions > opts.max_executions {
-                return Err(Error::TooManyExecutions {
-                    limit: opts.max_executions,
-                });
-            }
-            e.reset();
-            let start = records.len();
-            let result = run_recorded(
-                model,
-                &mut e,
-                recording,
-                &mut records,
-                only.as_deref(),
-                &mut repeats,
-            );
-            match result {
-                Ok(out) => {
-                    if e.log_joint > f64::NEG_INFINITY {
-                        check_memory(
-                            "exact enumeration",
-                            ((outputs.len() + 1) * per_execution + records.len() * RECORD_BYTES)
-                                as f64,
-                            opts.memory_limit,
-                            "record fewer sites (Record::Only or Record::Nothing), condition or \
-                             intervene on some, use importance sampling, or raise memory_limit",
-                        )?;
-                        outputs.push(out);
-                        log_w.push(e.log_joint);
-                        if recording {
-                            ranges.push(record_range(start, records.len())?);
-                        } else {
-                            records.truncate(start);
-                        }
+    let query = super::Query::begin(model)?;
+    let mut e = Enumerator::<f64>::new();
+    e.max_sites = opts.max_sites;
+    let per_execution = std::mem::size_of::<M::Output>()
+        + std::mem::size_of::<f64>()
+        + std::mem::size_of::<(u32, u32)>();
+    let mut outputs = Vec::new();
+    let mut log_w = Vec::new();
+    let mut records = Vec::new();
+    let mut ranges = Vec::new();
+    let recording = opts.record != Record::Nothing;
+    let mut repeats = RepeatCheck::default();
+    let only = opts.record.resolve(model.graph())?;
+    let mut zero_sites = ZeroSites::default();
+    let mut executions = 0usize;
+    loop {
+        executions += 1;
+        if executions > opts.max_executions {
+            return Err(Error::TooManyExecutions {
+                limit: opts.max_executions,
+            });
+        }
+        e.reset();
+        let start = records.len();
+        let result = run_recorded(
+            model,
+            &mut e,
+            recording,
+            &mut records,
+            only.as_deref(),
+            &mut repeats,
+        );
+        match result {
+            Ok(out) => {
+                if e.log_joint > f64::NEG_INFINITY {
+                    check_memory(
+                        "exact enumeration",
+                        ((outputs.len() + 1) * per_execution + records.len() * RECORD_BYTES) as f64,
+                        opts.memory_limit,
+                        "record fewer sites (Record::Only or Record::Nothing), condition or \
+                         intervene on some, use importance sampling, or raise memory_limit",
+                    )?;
+                    outputs.push(out);
+                    log_w.push(e.log_joint);
+                    if recording {
+                        ranges.push(record_range(start, records.len())?);
                     } else {
                         records.truncate(start);
                     }
-                }
-                Err(Error::Pruned) => {
+                } else {
                     records.truncate(start);
-                    zero_sites.count(e.zero_site);
                 }
-                Err(err) => return Err(err),
             }
-            if !e.advance() {
-                break;
+            Err(Error::Pruned) => {
+                records.truncate(start);
+                zero_sites.count(e.zero_site);
             }
+            Err(err) => return Err(err),
         }
-        if outputs.is_empty() {
-            // Zero evidence first: when nothing survives, sites after the evidence are never
-            // visited.
-            return Err(zero_sites.error());
+        if !e.advance() {
+            break;
         }
-        Ok((outputs, log_w, records, ranges))
-    })?;
+    }
+    if outputs.is_empty() {
+        // Zero evidence first: when nothing survives, sites after the evidence are never
+        // visited.
+        return Err(zero_sites.error());
+    }
+    query.end()?;
     let inner = Weighted::new(model.graph(), outputs, &log_w, records, ranges);
     Ok(Exact {
         log_evidence: inner.log_total,

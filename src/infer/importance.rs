@@ -103,84 +103,83 @@ pub fn importance_with<M: Model<f64>>(
         ));
     }
     let n = opts.particles;
-    let (outputs, log_w, records, ranges) = super::query(model, || {
-        let recording = opts.record != Record::Nothing;
-        let only = opts.record.resolve(model.graph())?;
-        let sites_per_run = only
-            .as_ref()
-            .map_or(model.graph().sites.len(), Vec::len)
-            .max(1);
-        // What the particles take at least: output, weight, index and record range each, and
-        // one record per recorded site.
-        let per_particle = std::mem::size_of::<M::Output>()
-            + 2 * std::mem::size_of::<f64>()
-            + std::mem::size_of::<usize>()
-            + if recording {
-                std::mem::size_of::<(u32, u32)>() + sites_per_run * RECORD_BYTES
-            } else {
-                0
-            };
-        check_memory(
-            "importance sampling",
-            n as f64 * per_particle as f64,
-            opts.memory_limit,
-            "use fewer particles, record fewer sites (Record::Only or Record::Nothing), or raise \
-             memory_limit",
-        )?;
-        let mut sampler = Sampler::<SiteRng, f64>::new(
-            SiteRng::seed_from_u64(derive_seed(opts.seed, crate::rng::keys::IMPORTANCE, 0)),
-            false,
+    let query = super::Query::begin(model)?;
+    let recording = opts.record != Record::Nothing;
+    let only = opts.record.resolve(model.graph())?;
+    let sites_per_run = only
+        .as_ref()
+        .map_or(model.graph().sites.len(), Vec::len)
+        .max(1);
+    // What the particles take at least: output, weight, index and record range each, and
+    // one record per recorded site.
+    let per_particle = std::mem::size_of::<M::Output>()
+        + 2 * std::mem::size_of::<f64>()
+        + std::mem::size_of::<usize>()
+        + if recording {
+            std::mem::size_of::<(u32, u32)>() + sites_per_run * RECORD_BYTES
+        } else {
+            0
+        };
+    check_memory(
+        "importance sampling",
+        n as f64 * per_particle as f64,
+        opts.memory_limit,
+        "use fewer particles, record fewer sites (Record::Only or Record::Nothing), or raise \
+         memory_limit",
+    )?;
+    let mut sampler = Sampler::<SiteRng, f64>::new(
+        SiteRng::seed_from_u64(derive_seed(opts.seed, crate::rng::keys::IMPORTANCE, 0)),
+        false,
+    );
+    sampler.max_sites = opts.max_sites;
+    let mut outputs = Vec::with_capacity(n);
+    let mut log_w = Vec::with_capacity(n);
+    let mut records = Vec::new();
+    let mut ranges = Vec::new();
+    let mut repeats = RepeatCheck::default();
+    if recording {
+        records.reserve(n * sites_per_run);
+        ranges.reserve(n);
+    }
+    let mut zero_sites = ZeroSites::default();
+    for _ in 0..n {
+        sampler.reset();
+        let start = records.len();
+        let result = run_recorded(
+            model,
+            &mut sampler,
+            recording,
+            &mut records,
+            only.as_deref(),
+            &mut repeats,
         );
-        sampler.max_sites = opts.max_sites;
-        let mut outputs = Vec::with_capacity(n);
-        let mut log_w = Vec::with_capacity(n);
-        let mut records = Vec::new();
-        let mut ranges = Vec::new();
-        let mut repeats = RepeatCheck::default();
-        if recording {
-            records.reserve(n * sites_per_run);
-            ranges.reserve(n);
-        }
-        let mut zero_sites = ZeroSites::default();
-        for _ in 0..n {
-            sampler.reset();
-            let start = records.len();
-            let result = run_recorded(
-                model,
-                &mut sampler,
-                recording,
-                &mut records,
-                only.as_deref(),
-                &mut repeats,
-            );
-            match result {
-                Ok(out) => {
-                    outputs.push(out);
-                    log_w.push(sampler.log_likelihood);
-                    if recording {
-                        check_memory(
-                            "importance sampling",
-                            (outputs.len() * per_particle + records.len() * RECORD_BYTES) as f64,
-                            opts.memory_limit,
-                            "record fewer sites (Record::Only or Record::Nothing), use fewer \
-                             particles, or raise memory_limit",
-                        )?;
-                        ranges.push(record_range(start, records.len())?);
-                    }
+        match result {
+            Ok(out) => {
+                outputs.push(out);
+                log_w.push(sampler.log_likelihood);
+                if recording {
+                    check_memory(
+                        "importance sampling",
+                        (outputs.len() * per_particle + records.len() * RECORD_BYTES) as f64,
+                        opts.memory_limit,
+                        "record fewer sites (Record::Only or Record::Nothing), use fewer \
+                         particles, or raise memory_limit",
+                    )?;
+                    ranges.push(record_range(start, records.len())?);
                 }
-                Err(Error::Pruned) => {
-                    records.truncate(start);
-                    zero_sites.count(sampler.zero_site);
-                }
-                Err(e) => return Err(e),
             }
+            Err(Error::Pruned) => {
+                records.truncate(start);
+                zero_sites.count(sampler.zero_site);
+            }
+            Err(e) => return Err(e),
         }
-        let finite = log_w.iter().any(|w| *w > f64::NEG_INFINITY);
-        if !finite {
-            return Err(zero_sites.error());
-        }
-        Ok((outputs, log_w, records, ranges))
-    })?;
+    }
+    let finite = log_w.iter().any(|w| *w > f64::NEG_INFINITY);
+    if !finite {
+        return Err(zero_sites.error());
+    }
+    query.end()?;
     let inner = Weighted::new(model.graph(), outputs, &log_w, records, ranges);
     // Pruned particles have weight zero: they count in n but carry no output.
     let log_evidence = inner.log_total - (n as f64).ln();

@@ -283,6 +283,7 @@ pub fn fit_map_observed<M: Model<Var>>(
     cfg: &MapConfig,
     progress: &dyn crate::progress::Progress,
 ) -> Result<Fit> {
+    progress.start(cfg.steps as u64, "steps");
     let fit = fit(model, data, cfg, progress);
     progress.finish();
     fit
@@ -387,7 +388,6 @@ fn fit<M: Model<Var>>(
     let mut counts: Vec<u64> = vec![0; data.distinct()];
     let mut checked: Vec<bool> = vec![false; data.distinct()];
     let mut converged = false;
-    progress.start(cfg.steps as u64, "steps");
     let mut reported = 0;
 
     // Steps 0..steps update the parameters; one more pass (`last`) only scores every record
