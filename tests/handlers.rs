@@ -21,6 +21,26 @@ fn confounded() -> bool {
     y
 }
 
+/// P(A = a | U = u).
+fn p_a(u: bool, a: bool) -> f64 {
+    match (u, a) {
+        (true, true) => 0.9,
+        (true, false) => 0.1,
+        (false, true) => 0.2,
+        (false, false) => 0.8,
+    }
+}
+
+/// P(Y = 1 | U = u, A = a).
+fn p_y(u: bool, a: bool) -> f64 {
+    match (u, a) {
+        (true, true) => 0.9,
+        (true, false) => 0.6,
+        (false, true) => 0.5,
+        (false, false) => 0.1,
+    }
+}
+
 fn close(a: f64, b: f64) {
     assert!((a - b).abs() < 1e-12, "{a} != {b}");
 }
@@ -137,19 +157,7 @@ fn scale_multiplies_the_weight() {
         let pu: f64 = if u { 0.3 } else { 0.7 };
         let mut total = 0.0;
         for a in [true, false] {
-            let pa: f64 = match (u, a) {
-                (true, true) => 0.9,
-                (true, false) => 0.1,
-                (false, true) => 0.2,
-                (false, false) => 0.8,
-            };
-            let py: f64 = match (u, a) {
-                (true, true) => 0.9,
-                (true, false) => 0.6,
-                (false, true) => 0.5,
-                (false, false) => 0.1,
-            };
-            total += (pu * pa * py).powi(2);
+            total += (pu * p_a(u, a) * p_y(u, a)).powi(2);
         }
         total
     };
@@ -223,19 +231,7 @@ fn seeded_draws_under_scale_weigh_the_same_in_both_runners() {
     let (_, t) = confounded().seed(7).trace(0).unwrap();
     let (u, a) = (t.value::<bool>("u").unwrap(), t.value::<bool>("a").unwrap());
     let pu: f64 = if u { 0.3 } else { 0.7 };
-    let pa: f64 = match (u, a) {
-        (true, true) => 0.9,
-        (true, false) => 0.1,
-        (false, true) => 0.2,
-        (false, false) => 0.8,
-    };
-    let py: f64 = match (u, a) {
-        (true, true) => 0.9,
-        (true, false) => 0.6,
-        (false, true) => 0.5,
-        (false, false) => 0.1,
-    };
-    let want = pu * pa * py * py;
+    let want = pu * p_a(u, a) * p_y(u, a).powi(2);
     let exact = m.enumerate().unwrap();
     assert_eq!(exact.len(), 1);
     close(exact.evidence(), want);
