@@ -41,18 +41,8 @@ impl<O: Copy + Eq + Hash> Grouper<O> {
             self.map.clear();
         }
         self.group_of.clear();
-        // Fast path: one key (the common case: every particle saw the same observation).
-        if let Some(&k0) = keys.first()
-            && keys.iter().all(|k| *k == k0)
-        {
-            self.distinct.push(k0);
-            self.starts.clear();
-            self.starts
-                .extend_from_slice(&[0, crate::cast::id32(keys.len())]);
-            self.order.clear();
-            self.order.extend(0..crate::cast::id32(keys.len()));
-            return;
-        }
+        // (One key throughout, the common case, never comes here: `ParticleStepper` moves
+        // such particles as one group without grouping.)
         for &k in keys {
             let g = if self.distinct.len() <= LINEAR_LIMIT {
                 match self.distinct.iter().position(|d| *d == k) {

@@ -9,10 +9,12 @@
     clippy::cast_sign_loss
 )]
 
+use rand::RngExt;
 use smallvec::SmallVec;
 
 use crate::error::{Error, Result};
 use crate::pomdp::Transition;
+use crate::rng::SiteRng;
 
 use super::TagState;
 
@@ -266,18 +268,18 @@ impl Floor {
         }
     }
 
-    /// Tag's dynamics without the observation, for a uniform draw `u`: the next state, the
-    /// reward, and whether the step ended the episode (a tag on the opponent's cell, which
-    /// leaves the state as it is).
+    /// Tag's dynamics without the observation: the next state, the reward, and whether the
+    /// step ended the episode (a tag on the opponent's cell, which leaves the state as it is
+    /// and draws nothing; otherwise one uniform from `rng` moves the opponent).
     #[inline]
-    pub fn tag_step(&self, s: &TagState, a: usize, u: f64) -> (TagState, f64, bool) {
+    pub fn tag_step(&self, s: &TagState, a: usize, rng: &mut SiteRng) -> (TagState, f64, bool) {
         let reward = Self::tag_reward(s, a);
         if a == TAG && s.rob == s.opp {
             return (*s, reward, true);
         }
         let next = TagState {
             rob: self.next_robot(s.rob, a),
-            opp: self.sample_opponent(s, u),
+            opp: self.sample_opponent(s, rng.random::<f64>()),
         };
         (next, reward, false)
     }

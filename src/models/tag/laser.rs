@@ -382,15 +382,8 @@ impl Pomdp for LaserTag {
     fn step(&self, s: &TagState, a: usize, rng: &mut SiteRng) -> Result<Step<TagState, u64>> {
         check_action(self, a)?;
         self.index_of(s)?;
-        if a == Tag::TAG && s.rob == s.opp {
-            return Ok(Step {
-                next: *s,
-                reward: Tag::TAG_REWARD,
-                obs: Self::SAME,
-                terminal: true,
-            });
-        }
-        let (next, reward, terminal) = self.floor.tag_step(s, a, rng.random::<f64>());
+        // A tag leaves the robot on the opponent's cell: `SAME`, with no readings drawn.
+        let (next, reward, terminal) = self.floor.tag_step(s, a, rng);
         let obs = if next.rob == next.opp {
             Self::SAME
         } else {

@@ -76,8 +76,6 @@ mod laser;
 pub use floor::{Floor, MAX_CELLS};
 pub use laser::{LASER_TAG_MAP, LaserTag, LaserTagBounds, LaserTagLowerBound, ShrPolicy};
 
-use rand::RngExt;
-
 use crate::error::{Error, Result};
 use crate::planner::{BoundCtx, DefaultPolicyLowerBound, ModeMdpPolicy, UpperBound};
 use crate::pomdp::{
@@ -204,15 +202,7 @@ impl Pomdp for Tag {
     fn step(&self, s: &TagState, a: usize, rng: &mut SiteRng) -> Result<Step<TagState, u8>> {
         check_action(self, a)?;
         self.index_of(s)?;
-        if a == Self::TAG && s.rob == s.opp {
-            return Ok(Step {
-                next: *s,
-                reward: Self::TAG_REWARD,
-                obs: Self::SAME,
-                terminal: true,
-            });
-        }
-        let (next, reward, terminal) = self.floor.tag_step(s, a, rng.random::<f64>());
+        let (next, reward, terminal) = self.floor.tag_step(s, a, rng);
         Ok(Step {
             next,
             reward,
