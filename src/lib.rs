@@ -137,7 +137,7 @@ pub mod value;
 #[path = "private.rs"]
 pub mod __private;
 
-pub use cardespot_macros::{Category, model};
+pub use cardespot_macros::{Category, SiteValue, model};
 pub use error::{Error, Result};
 /// The `nalgebra` crate of the vector types in the public API (`MultivariateNormal`'s
 /// `SVector`/`SMatrix`): `cardespot::nalgebra::Vector2`, at the version this crate uses.
@@ -189,5 +189,5 @@ pub mod prelude {
     pub use crate::infer::Infer;
     pub use crate::real::Real;
     pub use crate::value::{Category, SiteValue, Value};
-    pub use crate::{Category, model, observe, param, sample, values};
+    pub use crate::{Category, SiteValue, model, observe, param, sample, values};
 }

@@ -15,7 +15,7 @@ use cardespot::pomdp::{
 };
 use cardespot::prelude::*;
 use cardespot::rng::stream;
-use model::{Crossing, Move, Robot, crossing_problem};
+use model::{Cell, Crossing, Move, Robot, crossing_problem};
 
 const N: u64 = 20_000;
 
@@ -83,7 +83,7 @@ fn particle_filter_posterior_agrees_with_rejection() {
     let p = crossing_problem(&c, 20_000);
     let car = p.interventional().sampled().unwrap();
     let east = Move::East as usize;
-    let z = (2, -1); // one metre east, and 0.5 m south: a gust, or a GPS error
+    let z = Cell { x: 2, y: -1 }; // one metre east, and 0.5 m south: a gust, or a GPS error
     let mut b = ParticleBelief::from_weighted(car.initial_belief()).unwrap();
     ParticleFilter::new(20_000)
         .update(&car, &mut b, east, z, 0, &mut stream(7, 0, 0))

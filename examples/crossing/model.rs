@@ -38,11 +38,21 @@ pub(crate) struct Robot {
     pub gust: bool,
 }
 
+/// A 0.5 m cell of the map: what the GPS reports. `#[derive(SiteValue)]` makes it a site
+/// value (one packed code, no allocation).
+#[derive(SiteValue, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct Cell {
+    /// Column (east).
+    pub x: i64,
+    /// Row (north).
+    pub y: i64,
+}
+
 /// The GPS: the robot's 0.5 m cell, off by one cell in each axis with probability 0.1 either
-/// way (independently). A user-defined distribution over `(i64, i64)` cells.
+/// way (independently). A user-defined distribution over cells.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Gps {
-    cell: (i64, i64),
+    cell: Cell,
 }
 
 /// The cell of a coordinate.
@@ -75,20 +85,23 @@ impl Gps {
 }
 
 impl Distribution<f64> for Gps {
-    type Value = (i64, i64);
+    type Value = Cell;
 
     fn name(&self) -> &'static str {
         "Gps"
     }
 
-    fn sample<G: cardespot::rand::Rng + ?Sized>(&self, rng: &mut G) -> (i64, i64) {
+    fn sample<G: cardespot::rand::Rng + ?Sized>(&self, rng: &mut G) -> Cell {
         let dx = Self::offset(rng);
         let dy = Self::offset(rng);
-        (self.cell.0 + dx, self.cell.1 + dy)
+        Cell {
+            x: self.cell.x + dx,
+            y: self.cell.y + dy,
+        }
     }
 
-    fn log_prob(&self, z: &(i64, i64)) -> f64 {
-        (Self::axis_prob(z.0 - self.cell.0) * Self::axis_prob(z.1 - self.cell.1)).ln()
+    fn log_prob(&self, z: &Cell) -> f64 {
+        (Self::axis_prob(z.x - self.cell.x) * Self::axis_prob(z.y - self.cell.y)).ln()
     }
 }
 
@@ -184,7 +197,10 @@ impl Crossing {
     /// The GPS reading at a pose.
     pub(crate) fn gps(&self, s: &Robot) -> Gps {
         Gps {
-            cell: (cell_of(s.x), cell_of(s.y)),
+            cell: Cell {
+                x: cell_of(s.x),
+                y: cell_of(s.y),
+            },
         }
     }
 
@@ -241,7 +257,7 @@ pub(crate) const GAMMA: f64 = 0.95;
 pub(crate) fn crossing_problem(
     c: &Crossing,
     particles: usize,
-) -> impl CausalStep<State = Robot, Action = Move, Obs = (i64, i64)> + '_ {
+) -> impl CausalStep<State = Robot, Action = Move, Obs = Cell> + '_ {
     let mut rng = cardespot::rng::stream(0x5354_4152, 0, 0);
     let start: Vec<(Robot, f64)> = (0..particles)
         .map(|_| {
@@ -253,7 +269,7 @@ pub(crate) fn crossing_problem(
         .collect();
     CausalProblem::new(move |s: &Robot| crossing_step(c, *s))
         .action::<Move>("a")
-        .observation::<(i64, i64)>("z")
+        .observation::<Cell>("z")
         .reward(|_: &Robot, _: Move, next: &Robot| Crossing::reward(next))
         .terminal(Crossing::ends)
         .upper_bound(|s: &Robot| Crossing::optimistic_value(s, GAMMA))

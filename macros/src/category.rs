@@ -16,7 +16,7 @@ fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
     let Data::Enum(data) = &input.data else {
         return Err(syn::Error::new_spanned(
             &input.ident,
-            "`Category` can only be derived for a fieldless enum",
+            "`Category` can only be derived for a fieldless enum; for a struct, derive `SiteValue`",
         ));
     };
     if !input.generics.params.is_empty() {
@@ -63,6 +63,8 @@ fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
     let all_doc = format!("Every `{name_str}`, in index order.");
     let count = idents.len();
     let indices: Vec<usize> = (0..count).collect();
+    // The fewest bits that hold every index.
+    let bits = usize::BITS - count.saturating_sub(1).leading_zeros();
     Ok(quote! {
         impl #name {
             // One static, so that a value of this type is recognised by its address first.
@@ -103,6 +105,20 @@ fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
                     }
                     _ => ::core::option::Option::None,
                 }
+            }
+        }
+        impl ::cardespot::value::Packed for #name {
+            const TYPE_NAME: &'static str = #name_str;
+            const BITS: u32 = #bits;
+            #[inline]
+            fn pack(&self) -> u128 {
+                ::cardespot::value::Category::index(*self) as u128
+            }
+            #[inline]
+            fn unpack(code: u128) -> ::core::option::Option<Self> {
+                <Self as ::cardespot::value::Category>::from_index(
+                    usize::try_from(code).ok()?,
+                )
             }
         }
         impl ::cardespot::value::Category for #name {

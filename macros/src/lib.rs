@@ -1,4 +1,5 @@
-//! Procedural macros of `cardespot`: `#[model]` and `#[derive(Category)]`.
+//! Procedural macros of `cardespot`: `#[model]`, `#[derive(Category)]` and
+//! `#[derive(SiteValue)]`.
 //!
 //! Use them through the `cardespot` crate, which re-exports them.
 
@@ -8,6 +9,7 @@ mod category;
 mod deps;
 mod model;
 mod site;
+mod site_value;
 
 use proc_macro::TokenStream;
 
@@ -36,4 +38,19 @@ pub fn model(attr: TokenStream, item: TokenStream) -> TokenStream {
 #[proc_macro_derive(Category, attributes(category))]
 pub fn derive_category(input: TokenStream) -> TokenStream {
     category::expand(input.into()).into()
+}
+
+/// Implements `Packed` and `SiteValue` for a struct whose fields are all `Packed` (booleans,
+/// integers up to 64 bits, `f32`/`f64`, `Category` enums, other derived structs), at most 128
+/// bits together: its values become `Value::Record`s, one `u128` code with no allocation,
+/// ordered field by field and printed through the struct's `Debug`.
+///
+/// ```ignore
+/// #[derive(SiteValue, Clone, Copy, Debug, PartialEq)]
+/// struct Cell { x: i32, y: i32 }
+/// let c = sample!(Delta::new(Cell { x: 1, y: 2 }));
+/// ```
+#[proc_macro_derive(SiteValue)]
+pub fn derive_site_value(input: TokenStream) -> TokenStream {
+    site_value::expand(input.into()).into()
 }

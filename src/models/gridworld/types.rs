@@ -112,7 +112,7 @@ impl Shift {
 }
 
 /// A grid position; it may lie off the grid (the robot drove off it).
-#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+#[derive(crate::SiteValue, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct Pos {
     /// Column.
     pub x: i32,
@@ -143,23 +143,6 @@ impl fmt::Debug for Pos {
 impl fmt::Display for Pos {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "({},{})", self.x, self.y)
-    }
-}
-
-impl crate::value::SiteValue for Pos {
-    const TYPE_NAME: &'static str = "Pos";
-    #[inline]
-    fn to_value(&self) -> crate::value::Value {
-        crate::value::Value::Pair(i64::from(self.x), i64::from(self.y))
-    }
-    #[inline]
-    fn from_value(value: &crate::value::Value) -> Option<Self> {
-        match value {
-            crate::value::Value::Pair(x, y) => {
-                Some(Pos::new(i32::try_from(*x).ok()?, i32::try_from(*y).ok()?))
-            }
-            _ => None,
-        }
     }
 }
 

@@ -1,13 +1,18 @@
 //! Typed site values and their type-erased form.
 //!
-//! A model sees typed values (`usize`, `f64`, `bool`, a user enum, a vector); traces, handlers'
-//! data and tables hold the type-erased [`Value`]. [`SiteValue`] converts between the two and
+//! A model sees typed values (`usize`, `f64`, `bool`, a user enum, a user struct, a vector);
+//! traces, handlers' data and tables hold the type-erased [`Value`]. [`SiteValue`] converts between the two and
 //! is how a value of the wrong type is caught: conditioning an `Action` site with an `f64` is an
-//! [`Error::WrongType`](crate::Error::WrongType), not silence.
+//! [`Error::WrongType`](crate::Error::WrongType), not silence. `#[derive(Category)]` makes an
+//! enum a site value, `#[derive(SiteValue)]` a struct (see [`Packed`]).
+
+mod packed;
 
 use std::cmp::Ordering;
 use std::fmt;
 use std::sync::Arc;
+
+pub use packed::{Packed, RecordType, fmt_code, pop_field, push_field};
 
 /// The names of a finite type's values, for printing (`Action::Up` prints as `Up`).
 #[derive(Debug, PartialEq, Eq)]
@@ -36,8 +41,14 @@ pub enum Value {
     Bool(bool),
     /// A real vector.
     Vector(Arc<[f64]>),
-    /// A pair of integers (grid positions and the like).
-    Pair(i64, i64),
+    /// A value of a struct or tuple type made of [`Packed`] fields (`#[derive(SiteValue)]`),
+    /// held as one order-preserving code: no allocation.
+    Record {
+        /// The fields' codes, the first field in the most significant bits.
+        code: u128,
+        /// The type.
+        ty: &'static RecordType,
+    },
 }
 
 impl Value {
@@ -49,7 +60,7 @@ impl Value {
             Value::Real(_) => "f64",
             Value::Bool(_) => "bool",
             Value::Vector(_) => "vector",
-            Value::Pair(..) => "integer pair",
+            Value::Record { ty, .. } => ty.name,
         }
     }
 
@@ -60,7 +71,7 @@ impl Value {
             Value::Real(_) => 2,
             Value::Bool(_) => 3,
             Value::Vector(_) => 4,
-            Value::Pair(..) => 5,
+            Value::Record { .. } => 5,
         }
     }
 }
@@ -74,7 +85,9 @@ impl PartialEq for Value {
             }
             (Value::Int(a), Value::Int(b)) => a == b,
             (Value::Bool(a), Value::Bool(b)) => a == b,
-            (Value::Pair(a0, a1), Value::Pair(b0, b1)) => a0 == b0 && a1 == b1,
+            (Value::Record { code: a, ty: ta }, Value::Record { code: b, ty: tb }) => {
+                a == b && ta.same_type(tb)
+            }
             _ => self.cmp(other) == Ordering::Equal,
         }
     }
@@ -104,7 +117,14 @@ impl Ord for Value {
                 }
                 a.len().cmp(&b.len())
             }
-            (Value::Pair(a0, a1), Value::Pair(b0, b1)) => (a0, a1).cmp(&(b0, b1)),
+            // Codes preserve each field's order and the first field is the most significant,
+            // so comparing codes compares the values field by field.
+            (Value::Record { code: a, ty: ta }, Value::Record { code: b, ty: tb }) => ta
+                .name
+                .cmp(tb.name)
+                .then_with(|| ta.field_types.cmp(tb.field_types))
+                .then_with(|| ta.fields.cmp(tb.fields))
+                .then(a.cmp(b)),
             _ => self.rank().cmp(&other.rank()),
         }
     }
@@ -130,7 +150,7 @@ impl fmt::Display for Value {
                 }
                 f.write_str("]")
             }
-            Value::Pair(a, b) => write!(f, "({a},{b})"),
+            Value::Record { code, ty } => (ty.fmt)(*code, f),
         }
     }
 }
@@ -140,8 +160,8 @@ impl fmt::Display for Value {
     message = "`{Self}` cannot be the value of a site",
     label = "a site's value must implement `SiteValue`",
     note = "for a fieldless enum, `#[derive(Category)]` (which implements `SiteValue` too); for \
-            a struct, implement `SiteValue` by converting to and from `Value` (a `Value::Pair`, \
-            a `Value::Vector`, …), as `models::gridworld::Pos` does; or sample its fields as \
+            a struct of integers, booleans, reals and categories, `#[derive(SiteValue)]`; or \
+            implement `SiteValue` by converting to and from `Value`; or sample its fields as \
             separate sites"
 )]
 pub trait SiteValue: Clone + fmt::Debug + Send + Sync + 'static {
@@ -243,19 +263,6 @@ impl SiteValue for f64 {
     fn from_value(value: &Value) -> Option<Self> {
         match value {
             Value::Real(x) => Some(*x),
-            _ => None,
-        }
-    }
-}
-
-impl SiteValue for (i64, i64) {
-    const TYPE_NAME: &'static str = "(i64, i64)";
-    fn to_value(&self) -> Value {
-        Value::Pair(self.0, self.1)
-    }
-    fn from_value(value: &Value) -> Option<Self> {
-        match value {
-            Value::Pair(a, b) => Some((*a, *b)),
             _ => None,
         }
     }
