@@ -355,6 +355,12 @@ mod tests {
     }
 
     #[test]
+    fn a_record_makes_a_value_no_larger() {
+        // An `i128` already sets the size: a code and a type pointer fit in the same 32 bytes.
+        assert_eq!(std::mem::size_of::<Value>(), 32);
+    }
+
+    #[test]
     fn codes_out_of_range_are_refused() {
         assert_eq!(bool::unpack(2), None);
         assert_eq!(u8::unpack(256), None);
