@@ -138,13 +138,136 @@ fn bad_index(site: &'static SiteInfo, position: usize, value: i128) -> Error {
     }
 }
 
-/// Parses an address written in `values!`.
-///
-/// # Panics
-/// When the address does not parse.
+/// The key of an address written in `values!`, already checked at compile time by
+/// [`checked_addr`]. A name that check lets through and the parser refuses (non-ASCII
+/// characters that are not alphanumeric) becomes a key no site has, so the query reports it as
+/// an unknown site: never a panic.
 pub fn addr_key(text: &str) -> AddrKey {
     match AddrKey::parse(text) {
         Ok(k) => k,
-        Err(e) => panic!("{e}"),
+        Err(_) => AddrKey {
+            name: text.trim().to_string(),
+            index: Index::NONE,
+        },
+    }
+}
+
+/// `text` if it is a well-formed address (`name`, `name[i]`, `name[i, j]`, `name[i][j]`, at
+/// most three components of at most `u32::MAX`); otherwise a panic, which in the `const` block
+/// `values!` puts it in is a compile error saying what is wrong.
+pub const fn checked_addr(text: &'static str) -> &'static str {
+    let b = text.as_bytes();
+    let mut open = 0;
+    while open < b.len() && b[open] != b'[' {
+        open += 1;
+    }
+    let (name, _) = b.split_at(open);
+    let name = name.trim_ascii();
+    if name.is_empty() {
+        panic!("malformed address in `values!`: a site name is a Rust identifier, like `x`");
+    }
+    let mut i = 0;
+    while i < name.len() {
+        let c = name[i];
+        if !(c.is_ascii_alphanumeric() || c == b'_' || c >= 0x80) {
+            panic!(
+                "malformed address in `values!`: a site name is a Rust identifier, like `x` or \
+                 `delta`"
+            );
+        }
+        i += 1;
+    }
+    // Index components: `[i, j]`, or `[i][j]`.
+    let mut at = open;
+    let mut components = 0;
+    while at < b.len() {
+        if b[at] != b'[' {
+            panic!("malformed address in `values!`: write the index as `name[i]` or `name[i, j]`");
+        }
+        at += 1;
+        loop {
+            // One component: spaces, an optional `+`, digits, spaces.
+            while at < b.len() && b[at].is_ascii_whitespace() {
+                at += 1;
+            }
+            if at < b.len() && b[at] == b'+' {
+                at += 1;
+            }
+            let mut value: u64 = 0;
+            let mut digits = 0;
+            while at < b.len() && b[at].is_ascii_digit() {
+                value = value * 10 + (b[at] - b'0') as u64;
+                if value > u32::MAX as u64 {
+                    panic!(
+                        "malformed address in `values!`: an index component is at most 2^32 − 1"
+                    );
+                }
+                digits += 1;
+                at += 1;
+            }
+            while at < b.len() && b[at].is_ascii_whitespace() {
+                at += 1;
+            }
+            if digits == 0 {
+                panic!(
+                    "malformed address in `values!`: index components are non-negative integers"
+                );
+            }
+            components += 1;
+            if at < b.len() && b[at] == b',' {
+                at += 1;
+                continue;
+            }
+            if at < b.len() && b[at] == b']' {
+                at += 1;
+                break;
+            }
+            panic!("malformed address in `values!`: write the index as `name[i]` or `name[i, j]`");
+        }
+    }
+    if components > 3 {
+        panic!("malformed address in `values!`: an index has at most three components");
+    }
+    text
+}
+
+#[cfg(test)]
+mod address_tests {
+    use super::{AddrKey, checked_addr};
+
+    #[test]
+    fn the_compile_time_check_accepts_exactly_what_the_parser_accepts() {
+        let texts = [
+            "x",
+            "x[3]",
+            " x [ 1 , 2 ]",
+            "x[1][2]",
+            "x[+4]",
+            "x[4294967295]",
+            "a_b9[0,1,2]",
+            "x[0][1][2]",
+            "",
+            "  ",
+            "[1]",
+            "x[",
+            "x[]",
+            "x[1,]",
+            "x[-1]",
+            "x[4294967296]",
+            "x[1]]",
+            "x[1][",
+            "x[1,2,3,4]",
+            "x[1][2][3][4]",
+            "x y",
+            "x[1]z",
+            "x[a]",
+            "x-y",
+            "x[1 2]",
+        ];
+        for t in texts {
+            let parsed = AddrKey::parse(t).is_ok();
+            let checked = std::panic::catch_unwind(|| checked_addr(t)).is_ok();
+            assert_eq!(parsed, checked, "{t:?}: parser {parsed}, check {checked}");
+        }
     }
 }

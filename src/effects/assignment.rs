@@ -142,14 +142,25 @@ fn wrong_type(handler: &'static str, addr: &Addr, expected: &'static str, got: &
 /// assert_eq!(data.len(), 2);
 /// ```
 ///
-/// # Panics
-/// When a string address does not parse (use [`Assignment::with`] for run-time addresses).
+/// A string address that does not parse is a compile error saying why (for an address built at
+/// run time, use [`Assignment::with`], which returns the error):
+///
+/// ```compile_fail
+/// let data = cardespot::values! { "x[1" => 0.5 };
+/// ```
 #[macro_export]
 macro_rules! values {
     () => { $crate::effects::Assignment::new() };
     ($($k:tt => $v:expr),+ $(,)?) => {{
         let mut data = $crate::effects::Assignment::new();
-        $( data.insert($crate::__private::addr_key($crate::__addr_text!($k)), $crate::value::IntoValue::into_value($v)); )+
+        $( data.insert(
+            {
+                // A const item, so that even `cargo check` evaluates the check.
+                const TEXT: &str = $crate::__private::checked_addr($crate::__addr_text!($k));
+                $crate::__private::addr_key(TEXT)
+            },
+            $crate::value::IntoValue::into_value($v),
+        ); )+
         data
     }};
 }
