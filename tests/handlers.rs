@@ -282,3 +282,103 @@ fn importance_agrees_with_enumeration_on_the_confounded_model() {
         is.ess()
     );
 }
+
+/// A user's own effect: the evidence tempered by `beta` (every observed site's log-prob times
+/// `beta`), with its own setting check. Written with the public API only.
+struct Temper(f64);
+
+struct TemperHandler<H> {
+    beta: f64,
+    next: H,
+}
+
+impl<R: Real, H: cardespot::effects::Handler<R>> cardespot::effects::Handler<R>
+    for TemperHandler<H>
+{
+    fn sample<D: cardespot::dist::Distribution<R>>(
+        &mut self,
+        msg: &mut cardespot::effects::Msg<'_, D, R>,
+    ) -> Result<()> {
+        if msg.is_observed() {
+            msg.scale *= self.beta;
+        }
+        self.next.sample(msg)
+    }
+}
+
+impl cardespot::effects::Effect for Temper {
+    type Handler<'a, R: Real, H: cardespot::effects::Handler<R> + 'a> = TemperHandler<H>;
+    fn handler<'a, R: Real, H: cardespot::effects::Handler<R> + 'a>(
+        &'a self,
+        next: H,
+    ) -> TemperHandler<H> {
+        TemperHandler { beta: self.0, next }
+    }
+    fn check(&self, _graph: &'static cardespot::effects::Graph) -> Result<()> {
+        if self.0 > 0.0 && self.0 <= 1.0 {
+            Ok(())
+        } else {
+            Err(Error::InvalidQuery(format!(
+                "a tempering exponent is in (0, 1], got {}",
+                self.0
+            )))
+        }
+    }
+}
+
+#[test]
+fn a_user_effect_composes_with_the_built_in_ones() {
+    // Conditioning inside, tempering outside: the evidence Y = 1 enters as P(Y=1 | u, a)^β.
+    // Z_β = Σ_{u,a} P(u) P(a | u) P(Y=1 | u, a)^β.
+    let beta = 0.5;
+    let m = confounded()
+        .condition(values! { y => true })
+        .with(Temper(beta));
+    let post = m.enumerate().unwrap();
+    let mut z = 0.0;
+    let mut z_u = 0.0;
+    for u in [true, false] {
+        for a in [true, false] {
+            let w = (if u { 0.3 } else { 0.7 }) * p_a(u, a) * p_y(u, a).powf(beta);
+            z += w;
+            if u {
+                z_u += w;
+            }
+        }
+    }
+    close(post.evidence(), z);
+    // Intervening inside the tempered model: the latent A is cut, so only Y's factor is tempered.
+    let done = confounded()
+        .condition(values! { y => true })
+        .intervene(values! { a => true })
+        .with(Temper(beta))
+        .enumerate()
+        .unwrap();
+    close(
+        done.evidence(),
+        0.3 * p_y(true, true).powf(beta) + 0.7 * p_y(false, true).powf(beta),
+    );
+    // Importance sampling agrees on P(U = 1 | tempered evidence), through a trace of `u`.
+    let est = cardespot::infer::importance_with(
+        &m,
+        cardespot::infer::ImportanceOptions {
+            particles: 20_000,
+            seed: 5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let p_u = est.marginal("u").unwrap().prob("true");
+    let exact_u = z_u / z;
+    let se = (exact_u * (1.0 - exact_u) / est.ess()).sqrt();
+    assert!(
+        (p_u - exact_u).abs() < 4.0 * se,
+        "{p_u} vs {exact_u} (se {se})"
+    );
+    // Its own check runs before the query, like the built-in ones'.
+    let err = confounded().with(Temper(0.0)).enumerate().unwrap_err();
+    assert!(
+        matches!(err, Error::InvalidQuery(ref s) if s.contains("tempering")),
+        "{err}"
+    );
+}

@@ -1,7 +1,7 @@
 //! `block`: hide sites from the handlers further out.
 
 use crate::dist::Distribution;
-use crate::effects::{Graph, Handler, Model, ModelInfo, Msg};
+use crate::effects::{Effect, Graph, Handler, Msg, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -30,16 +30,17 @@ impl Hide {
 /// A model whose chosen sites are invisible to the handlers outside it (Pyro's `block`): they
 /// are still drawn and weighted, but an outer `trace` does not record them and an outer
 /// `condition` or `intervene` does not touch them.
-#[derive(Clone, Debug)]
-pub struct Blocked<M> {
-    model: M,
-    hide: Hide,
-}
+///
+/// The effect is the [`Hide`] rule itself.
+pub type Blocked<M> = With<M, Hide>;
 
 impl<M> Blocked<M> {
     /// Wraps `model`.
     pub fn new(model: M, hide: Hide) -> Self {
-        Blocked { model, hide }
+        With {
+            model,
+            effect: hide,
+        }
     }
 }
 
@@ -66,32 +67,19 @@ impl<R: Real, H: Handler<R>> Handler<R> for BlockHandler<'_, H> {
     }
 }
 
-impl<M: ModelInfo> ModelInfo for Blocked<M> {
-    fn graph(&self) -> &'static Graph {
-        self.model.graph()
-    }
-    fn check_names(&self) -> Result<()> {
-        if let Hide::Only(names) | Hide::AllExcept(names) = &self.hide {
-            let g = self.graph();
-            if let Some(n) = names.iter().find(|n| g.site(n).is_none()) {
-                return Err(g.unknown_site("block", n));
-            }
-        }
-        self.model.check_names()
-    }
-    fn begin_query(&self) {
-        self.model.begin_query();
-    }
-    fn end_query(&self) -> Result<()> {
-        self.model.end_query()
-    }
-}
-
-impl<R: Real, M: Model<R>> Model<R> for Blocked<M> {
-    type Output = M::Output;
+impl Effect for Hide {
+    type Handler<'a, R: Real, H: Handler<R> + 'a> = BlockHandler<'a, H>;
     #[inline]
-    fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
-        let mut h = BlockHandler::new(&self.hide, handler);
-        self.model.run(&mut h)
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> BlockHandler<'a, H> {
+        BlockHandler::new(self, next)
+    }
+    #[inline]
+    fn check(&self, graph: &'static Graph) -> Result<()> {
+        if let Hide::Only(names) | Hide::AllExcept(names) = self
+            && let Some(n) = names.iter().find(|n| graph.site(n).is_none())
+        {
+            return Err(graph.unknown_site("block", n));
+        }
+        Ok(())
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::dist::Distribution;
 use crate::effects::usage::Usage;
-use crate::effects::{Assignment, Handler, Model, Msg, ValueSource};
+use crate::effects::{Assignment, Effect, Graph, Handler, Msg, ValueSource, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -12,20 +12,14 @@ use crate::real::Real;
 /// model lacks, or one it never visits during a query, is an error; a value of the wrong type is
 /// an error at the site.
 ///
-/// The visited-sites bookkeeping lives in the value (reset when a query starts), so the type is
-/// `Send` but not `Sync`: run concurrent queries on clones, not on one shared value.
-#[derive(Clone, Debug)]
-pub struct Conditioned<M> {
-    model: M,
-    data: Assignment,
-    usage: Usage,
-    strict: bool,
-}
+/// The visited-sites bookkeeping lives in the effect (reset when a query starts), so the type
+/// is `Send` but not `Sync`: run concurrent queries on clones, not on one shared value.
+pub type Conditioned<M> = With<M, Condition>;
 
-crate::effects::usage::assignment_combinator!(Conditioned, "condition", "The evidence.");
+crate::effects::usage::assignment_effect!(Condition, Conditioned, "condition", "The evidence.");
 
 /// The handler `Conditioned` installs.
-pub(crate) struct ConditionHandler<'a, H> {
+pub struct ConditionHandler<'a, H> {
     data: &'a Assignment,
     usage: &'a Usage,
     next: H,
@@ -55,11 +49,22 @@ impl<R: Real, H: Handler<R>> Handler<R> for ConditionHandler<'_, H> {
     }
 }
 
-impl<R: Real, M: Model<R>> Model<R> for Conditioned<M> {
-    type Output = M::Output;
+impl Effect for Condition {
+    type Handler<'a, R: Real, H: Handler<R> + 'a> = ConditionHandler<'a, H>;
     #[inline]
-    fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
-        let mut h = ConditionHandler::new(&self.data, &self.usage, handler);
-        self.model.run(&mut h)
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> ConditionHandler<'a, H> {
+        ConditionHandler::new(&self.data, &self.usage, next)
+    }
+    #[inline]
+    fn check(&self, graph: &'static Graph) -> Result<()> {
+        self.check_data(graph)
+    }
+    #[inline]
+    fn begin(&self, graph: &'static Graph) {
+        self.begin_data(graph);
+    }
+    #[inline]
+    fn end(&self, graph: &'static Graph) -> Result<()> {
+        self.end_data(graph)
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::dist::Distribution;
 use crate::effects::usage::Usage;
-use crate::effects::{Assignment, Handler, Model, Msg};
+use crate::effects::{Assignment, Effect, Graph, Handler, Msg, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -14,18 +14,12 @@ use crate::real::Real;
 /// exactly as `pyro.condition` composed with `pyro.do` does, which is how single-world
 /// counterfactual queries are written. Naming a site the model lacks, or never visits, is an
 /// error.
-#[derive(Clone, Debug)]
-pub struct Intervened<M> {
-    model: M,
-    data: Assignment,
-    usage: Usage,
-    strict: bool,
-}
+pub type Intervened<M> = With<M, Intervene>;
 
-crate::effects::usage::assignment_combinator!(Intervened, "intervene", "The interventions.");
+crate::effects::usage::assignment_effect!(Intervene, Intervened, "intervene", "The interventions.");
 
 /// The handler `Intervened` installs.
-pub(crate) struct InterveneHandler<'a, H> {
+pub struct InterveneHandler<'a, H> {
     data: &'a Assignment,
     usage: &'a Usage,
     next: H,
@@ -57,11 +51,22 @@ impl<R: Real, H: Handler<R>> Handler<R> for InterveneHandler<'_, H> {
     }
 }
 
-impl<R: Real, M: Model<R>> Model<R> for Intervened<M> {
-    type Output = M::Output;
+impl Effect for Intervene {
+    type Handler<'a, R: Real, H: Handler<R> + 'a> = InterveneHandler<'a, H>;
     #[inline]
-    fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
-        let mut h = InterveneHandler::new(&self.data, &self.usage, handler);
-        self.model.run(&mut h)
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> InterveneHandler<'a, H> {
+        InterveneHandler::new(&self.data, &self.usage, next)
+    }
+    #[inline]
+    fn check(&self, graph: &'static Graph) -> Result<()> {
+        self.check_data(graph)
+    }
+    #[inline]
+    fn begin(&self, graph: &'static Graph) {
+        self.begin_data(graph);
+    }
+    #[inline]
+    fn end(&self, graph: &'static Graph) -> Result<()> {
+        self.end_data(graph)
     }
 }

@@ -51,6 +51,7 @@ mod assignment;
 pub(crate) mod base;
 mod block;
 mod condition;
+mod effect;
 mod handler;
 mod intervene;
 mod message;
@@ -65,16 +66,15 @@ pub use addr::{Addr, AddrKey, Graph, Index, SiteInfo, SiteKind};
 pub use assignment::Assignment;
 pub use base::{DEFAULT_MAX_SITES, Enumerator, Sampler};
 pub use block::{BlockHandler, Blocked, Hide};
-pub(crate) use condition::ConditionHandler;
-pub use condition::Conditioned;
+pub use condition::{Condition, ConditionHandler, Conditioned};
+pub use effect::{Effect, With};
 pub use handler::Handler;
-pub(crate) use intervene::InterveneHandler;
-pub use intervene::Intervened;
+pub use intervene::{Intervene, InterveneHandler, Intervened};
 pub use message::{Msg, ValueSource};
 pub use model::{Model, ModelInfo};
-pub use replay::{ReplayHandler, Replayed};
-pub use scale::{ScaleHandler, Scaled};
-pub use seed::{SeedHandler, Seeded};
+pub use replay::{Replay, ReplayHandler, Replayed};
+pub use scale::{Scale, ScaleHandler, Scaled};
+pub use seed::{Seed, SeedHandler, Seeded};
 pub use trace::{EntryKind, Trace, TraceEntry, TraceHandler};
 
 /// The combinators that wrap a model in a handler; each returns a new model.
@@ -115,6 +115,14 @@ pub trait ModelExt: ModelInfo + Sized {
     /// Draws the latent sites from a fixed seed at every run (see [`Seeded`]).
     fn seed(self, seed: u64) -> Seeded<Self> {
         Seeded::new(self, seed)
+    }
+
+    /// Runs the model under an effect of its own (see [`Effect`]).
+    fn with<E: Effect>(self, effect: E) -> With<Self, E> {
+        With {
+            model: self,
+            effect,
+        }
     }
 }
 

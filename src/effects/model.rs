@@ -71,25 +71,3 @@ impl<R: Real, M: Model<R> + ?Sized> Model<R> for &M {
         (**self).run(handler)
     }
 }
-
-/// Implements [`ModelInfo`] for a handler combinator `$ty<M>` by forwarding to its `model`
-/// field (for combinators that add no checks of their own).
-macro_rules! forward_model_info {
-    ($ty:ident) => {
-        impl<M: $crate::effects::ModelInfo> $crate::effects::ModelInfo for $ty<M> {
-            fn graph(&self) -> &'static $crate::effects::Graph {
-                self.model.graph()
-            }
-            fn check_names(&self) -> $crate::error::Result<()> {
-                self.model.check_names()
-            }
-            fn begin_query(&self) {
-                self.model.begin_query()
-            }
-            fn end_query(&self) -> $crate::error::Result<()> {
-                self.model.end_query()
-            }
-        }
-    };
-}
-pub(crate) use forward_model_info;

@@ -3,25 +3,31 @@
 use std::cell::Cell;
 
 use crate::dist::Distribution;
-use crate::effects::{EntryKind, Handler, Model, Msg, Trace, ValueSource};
+use crate::effects::{Effect, EntryKind, Handler, Msg, Trace, ValueSource, With};
 use crate::error::{Error, Result};
 use crate::real::Real;
 use crate::value::SiteValue;
 
-/// A model whose latent sites take the values recorded in a trace (Pyro's `replay`).
+/// The `replay` effect: latent sites take the values recorded in a trace (Pyro's `replay`).
 ///
 /// Only latent entries are replayed (observed and intervened ones are not); sites the trace
 /// lacks are drawn afresh; a recorded value of the wrong type is an error.
 #[derive(Clone, Debug)]
-pub struct Replayed<M> {
-    model: M,
-    trace: Trace,
+pub struct Replay {
+    /// The recorded trace.
+    pub trace: Trace,
 }
+
+/// A model whose latent sites take the values recorded in a trace.
+pub type Replayed<M> = With<M, Replay>;
 
 impl<M> Replayed<M> {
     /// Wraps `model`.
     pub fn new(model: M, trace: Trace) -> Self {
-        Replayed { model, trace }
+        With {
+            model,
+            effect: Replay { trace },
+        }
     }
 }
 
@@ -68,13 +74,10 @@ impl<R: Real, H: Handler<R>> Handler<R> for ReplayHandler<'_, H> {
     }
 }
 
-crate::effects::model::forward_model_info!(Replayed);
-
-impl<R: Real, M: Model<R>> Model<R> for Replayed<M> {
-    type Output = M::Output;
+impl Effect for Replay {
+    type Handler<'a, R: Real, H: Handler<R> + 'a> = ReplayHandler<'a, H>;
     #[inline]
-    fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
-        let mut h = ReplayHandler::new(&self.trace, handler);
-        self.model.run(&mut h)
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> ReplayHandler<'a, H> {
+        ReplayHandler::new(&self.trace, next)
     }
 }

@@ -1,21 +1,28 @@
 //! `scale`: multiply every site's log-prob by a factor (mini-batch rescaling, tempering).
 
 use crate::dist::Distribution;
-use crate::effects::{Graph, Handler, Model, ModelInfo, Msg};
+use crate::effects::{Effect, Graph, Handler, Msg, With};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
-/// A model whose sites' log-probs are multiplied by `factor` (Pyro's `scale`).
-#[derive(Clone, Debug)]
-pub struct Scaled<M> {
-    model: M,
-    factor: f64,
+/// The `scale` effect: every site's log-prob times `factor` (Pyro's `scale`); the factor is
+/// checked (positive and finite) when a query starts.
+#[derive(Clone, Copy, Debug)]
+pub struct Scale {
+    /// The factor.
+    pub factor: f64,
 }
+
+/// A model whose sites' log-probs are multiplied by a factor.
+pub type Scaled<M> = With<M, Scale>;
 
 impl<M> Scaled<M> {
     /// Wraps `model`; the factor is checked (positive and finite) when a query starts.
     pub fn new(model: M, factor: f64) -> Self {
-        Scaled { model, factor }
+        With {
+            model,
+            effect: Scale { factor },
+        }
     }
 }
 
@@ -42,32 +49,20 @@ impl<R: Real, H: Handler<R>> Handler<R> for ScaleHandler<H> {
     }
 }
 
-impl<M: ModelInfo> ModelInfo for Scaled<M> {
-    fn graph(&self) -> &'static Graph {
-        self.model.graph()
+impl Effect for Scale {
+    type Handler<'a, R: Real, H: Handler<R> + 'a> = ScaleHandler<H>;
+    #[inline]
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> ScaleHandler<H> {
+        ScaleHandler::new(self.factor, next)
     }
-    fn check_names(&self) -> Result<()> {
+    #[inline]
+    fn check(&self, _graph: &'static Graph) -> Result<()> {
         if !(self.factor.is_finite() && self.factor > 0.0) {
             return Err(Error::InvalidQuery(format!(
                 "scale factor must be positive and finite, got {}",
                 self.factor
             )));
         }
-        self.model.check_names()
-    }
-    fn begin_query(&self) {
-        self.model.begin_query();
-    }
-    fn end_query(&self) -> Result<()> {
-        self.model.end_query()
-    }
-}
-
-impl<R: Real, M: Model<R>> Model<R> for Scaled<M> {
-    type Output = M::Output;
-    #[inline]
-    fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
-        let mut h = ScaleHandler::new(self.factor, handler);
-        self.model.run(&mut h)
+        Ok(())
     }
 }

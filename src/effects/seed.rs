@@ -3,23 +3,29 @@
 use rand::SeedableRng;
 
 use crate::dist::Distribution;
-use crate::effects::{Handler, Model, Msg, ValueSource};
+use crate::effects::{Effect, Handler, Msg, ValueSource, With};
 use crate::error::Result;
 use crate::real::Real;
 use crate::rng::SiteRng;
 
-/// A model whose latent sites are drawn from a generator re-seeded with `seed` at every run
-/// (Pyro's `seed`): two runs give the same values.
-#[derive(Clone, Debug)]
-pub struct Seeded<M> {
-    model: M,
-    seed: u64,
+/// The `seed` effect: latent sites drawn from a generator re-seeded with `seed` at every run
+/// (Pyro's `seed`), so two runs give the same values.
+#[derive(Clone, Copy, Debug)]
+pub struct Seed {
+    /// The seed.
+    pub seed: u64,
 }
+
+/// A model whose latent sites are drawn from a generator re-seeded at every run.
+pub type Seeded<M> = With<M, Seed>;
 
 impl<M> Seeded<M> {
     /// Wraps `model`.
     pub fn new(model: M, seed: u64) -> Self {
-        Seeded { model, seed }
+        With {
+            model,
+            effect: Seed { seed },
+        }
     }
 }
 
@@ -49,13 +55,10 @@ impl<R: Real, H: Handler<R>> Handler<R> for SeedHandler<H> {
     }
 }
 
-crate::effects::model::forward_model_info!(Seeded);
-
-impl<R: Real, M: Model<R>> Model<R> for Seeded<M> {
-    type Output = M::Output;
+impl Effect for Seed {
+    type Handler<'a, R: Real, H: Handler<R> + 'a> = SeedHandler<H>;
     #[inline]
-    fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
-        let mut h = SeedHandler::new(self.seed, handler);
-        self.model.run(&mut h)
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> SeedHandler<H> {
+        SeedHandler::new(self.seed, next)
     }
 }

@@ -93,29 +93,29 @@ impl Clone for Usage {
     }
 }
 
-/// The parts every assignment-driven combinator (`Conditioned`, `Intervened`) shares: its
-/// constructor, `lenient`, accessors, and the strict [`ModelInfo`](crate::effects::ModelInfo)
-/// checks (names checked before a query, visits checked after it).
-macro_rules! assignment_combinator {
-    ($ty:ident, $handler:literal, $data_doc:literal) => {
-        impl<M> $ty<M> {
-            /// Wraps `model`.
-            pub fn new(model: M, data: $crate::effects::Assignment) -> Self {
+/// The parts every assignment-driven effect (`Condition`, `Intervene`) shares: its struct (the
+/// data, their visit flags, strictness), the model type alias and its constructor, `lenient`,
+/// `data`, and the strict checks (names checked before a query, visits checked after it),
+/// which the effect's [`Effect`](crate::effects::Effect) impl calls.
+macro_rules! assignment_effect {
+    ($effect:ident, $model:ident, $handler:literal, $data_doc:literal) => {
+        #[doc = concat!("The `", $handler, "` effect: its data and their visit bookkeeping.")]
+        #[derive(Clone, Debug)]
+        pub struct $effect {
+            data: $crate::effects::Assignment,
+            usage: $crate::effects::usage::Usage,
+            strict: bool,
+        }
+
+        impl $effect {
+            /// The effect of `data`.
+            pub fn new(data: $crate::effects::Assignment) -> Self {
                 let usage = $crate::effects::usage::Usage::new(data.len());
-                $ty {
-                    model,
+                $effect {
                     data,
                     usage,
                     strict: true,
                 }
-            }
-
-            /// Turns off the check that every named site is visited during a query (names must
-            /// still be sites of the model): for data that names sites only some executions
-            /// reach.
-            pub fn lenient(mut self) -> Self {
-                self.strict = false;
-                self
             }
 
             #[doc = $data_doc]
@@ -123,33 +123,54 @@ macro_rules! assignment_combinator {
                 &self.data
             }
 
-            /// The wrapped model.
-            pub fn inner(&self) -> &M {
-                &self.model
+            #[inline]
+            fn check_data(
+                &self,
+                graph: &'static $crate::effects::Graph,
+            ) -> $crate::error::Result<()> {
+                self.data.check_names(graph, $handler)
             }
-        }
 
-        impl<M: $crate::effects::ModelInfo> $crate::effects::ModelInfo for $ty<M> {
-            fn graph(&self) -> &'static $crate::effects::Graph {
-                self.model.graph()
-            }
-            fn check_names(&self) -> $crate::error::Result<()> {
-                self.data.check_names(self.graph(), $handler)?;
-                self.model.check_names()
-            }
-            fn begin_query(&self) {
+            #[inline]
+            fn begin_data(&self, graph: &'static $crate::effects::Graph) {
                 self.usage.reset();
-                self.usage.resolve(&self.data, self.graph());
-                self.model.begin_query();
+                self.usage.resolve(&self.data, graph);
             }
-            fn end_query(&self) -> $crate::error::Result<()> {
-                self.model.end_query()?;
+
+            #[inline]
+            fn end_data(
+                &self,
+                graph: &'static $crate::effects::Graph,
+            ) -> $crate::error::Result<()> {
                 if !self.strict {
                     return Ok(());
                 }
-                self.usage.check(&self.data, self.graph(), $handler)
+                self.usage.check(&self.data, graph, $handler)
+            }
+        }
+
+        impl<M> $model<M> {
+            /// Wraps `model`.
+            pub fn new(model: M, data: $crate::effects::Assignment) -> Self {
+                $crate::effects::With {
+                    model,
+                    effect: $effect::new(data),
+                }
+            }
+
+            /// Turns off the check that every named site is visited during a query (names must
+            /// still be sites of the model): for data that names sites only some executions
+            /// reach.
+            pub fn lenient(mut self) -> Self {
+                self.effect.strict = false;
+                self
+            }
+
+            #[doc = $data_doc]
+            pub fn data(&self) -> &$crate::effects::Assignment {
+                &self.effect.data
             }
         }
     };
 }
-pub(crate) use assignment_combinator;
+pub(crate) use assignment_effect;

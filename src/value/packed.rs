@@ -69,10 +69,17 @@ impl RecordType {
     /// static can be duplicated across crates).
     #[inline]
     pub fn same_type(&self, other: &RecordType) -> bool {
-        std::ptr::eq(self, other)
-            || (self.name == other.name
-                && self.fields == other.fields
-                && self.field_types == other.field_types)
+        std::ptr::eq(self, other) || self.same_names(other)
+    }
+
+    // Out of line: the pointer test decides almost always, and comparing values stays small
+    // enough to inline.
+    #[cold]
+    #[inline(never)]
+    fn same_names(&self, other: &RecordType) -> bool {
+        self.name == other.name
+            && self.fields == other.fields
+            && self.field_types == other.field_types
     }
 }
 
