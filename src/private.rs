@@ -236,7 +236,7 @@ mod address_tests {
     use super::{AddrKey, checked_addr};
 
     #[test]
-    fn the_compile_time_check_accepts_exactly_what_the_parser_accepts() {
+    fn the_compile_time_check_accepts_what_the_parser_accepts() {
         let texts = [
             "x",
             "x[3]",
@@ -263,6 +263,9 @@ mod address_tests {
             "x[a]",
             "x-y",
             "x[1 2]",
+            "x[1\u{a0}]",
+            "\u{b}x",
+            "\tx [2]\n",
         ];
         for t in texts {
             let parsed = AddrKey::parse(t).is_ok();

@@ -30,10 +30,6 @@ fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
     let name = &input.ident;
     let name_str = name.to_string();
     let field_types: Vec<&syn::Type> = data.fields.iter().map(|f| &f.ty).collect();
-    let type_strs: Vec<String> = field_types
-        .iter()
-        .map(|t| quote!(#t).to_string().replace(' ', ""))
-        .collect();
     // Each field's `Packed` impl, spanned at the field's type: a type that is not `Packed` is
     // reported once, there.
     let types: Vec<TokenStream> = field_types
@@ -75,7 +71,7 @@ fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
                 static TYPE: ::cardespot::value::RecordType = ::cardespot::value::RecordType {
                     name: #name_str,
                     fields: &[#(#field_names),*],
-                    field_types: &[#(#type_strs),*],
+                    id: ::cardespot::value::type_id_of::<#name>,
                     fmt: ::cardespot::value::fmt_code::<#name>,
                 };
                 &TYPE

@@ -88,9 +88,12 @@ mod tests {
         for _ in 0..10 {
             assert_eq!(Distribution::<f64>::sample(&d, &mut rng), 2.5);
         }
-        let e = Delta::new((1i64, -2i64));
-        assert_eq!(lp(&e, &(1, -2)), 0.0);
-        assert_eq!(lp(&e, &(1, 2)), f64::NEG_INFINITY);
+        let e = Delta::new(crate::models::gridworld::Pos::new(1, -2));
+        assert_eq!(lp(&e, &crate::models::gridworld::Pos::new(1, -2)), 0.0);
+        assert_eq!(
+            lp(&e, &crate::models::gridworld::Pos::new(1, 2)),
+            f64::NEG_INFINITY
+        );
     }
 
     #[test]

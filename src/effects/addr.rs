@@ -377,7 +377,8 @@ impl AddrKey {
             Some(i) => (&text[..i], &text[i..]),
             None => (text, ""),
         };
-        let name = name.trim();
+        // ASCII whitespace only, as `values!`'s compile-time check (`__private::checked_addr`).
+        let name = name.trim_ascii();
         if name.is_empty() || !name.chars().all(|c| c.is_alphanumeric() || c == '_') {
             return Err(bad("a site name is a Rust identifier, like `x` or `delta`"));
         }
@@ -390,7 +391,7 @@ impl AddrKey {
                 .ok_or_else(|| bad("write the index as `name[i]` or `name[i,j]`"))?;
             for part in inner.split(',') {
                 let v: u32 = part
-                    .trim()
+                    .trim_ascii()
                     .parse()
                     .map_err(|_| bad("index components are non-negative integers"))?;
                 ix.push(v);

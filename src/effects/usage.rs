@@ -118,6 +118,15 @@ macro_rules! assignment_effect {
                 }
             }
 
+            /// Turns off the check that every named site is visited during a query (names must
+            /// still be sites of the model): for data that names sites only some executions
+            /// reach.
+            #[must_use]
+            pub fn lenient(mut self) -> Self {
+                self.strict = false;
+                self
+            }
+
             #[doc = $data_doc]
             pub fn data(&self) -> &$crate::effects::Assignment {
                 &self.data

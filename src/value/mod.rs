@@ -12,7 +12,7 @@ use std::cmp::Ordering;
 use std::fmt;
 use std::sync::Arc;
 
-pub use packed::{Packed, RecordType, fmt_code, pop_field, push_field};
+pub use packed::{Packed, RecordType, fmt_code, pop_field, push_field, type_id_of};
 
 /// The names of a finite type's values, for printing (`Action::Up` prints as `Up`).
 #[derive(Debug, PartialEq, Eq)]
@@ -41,7 +41,7 @@ pub enum Value {
     Bool(bool),
     /// A real vector.
     Vector(Arc<[f64]>),
-    /// A value of a struct or tuple type made of [`Packed`] fields (`#[derive(SiteValue)]`),
+    /// A value of a struct type made of [`Packed`] fields (`#[derive(SiteValue)]`),
     /// held as one order-preserving code: no allocation.
     Record {
         /// The fields' codes, the first field in the most significant bits.
@@ -119,12 +119,13 @@ impl Ord for Value {
             }
             // Codes preserve each field's order and the first field is the most significant,
             // so comparing codes compares the values field by field.
-            (Value::Record { code: a, ty: ta }, Value::Record { code: b, ty: tb }) => ta
-                .name
-                .cmp(tb.name)
-                .then_with(|| ta.field_types.cmp(tb.field_types))
-                .then_with(|| ta.fields.cmp(tb.fields))
-                .then(a.cmp(b)),
+            (Value::Record { code: a, ty: ta }, Value::Record { code: b, ty: tb }) => {
+                if ta.same_type(tb) {
+                    a.cmp(b)
+                } else {
+                    ta.name.cmp(tb.name).then_with(|| (ta.id)().cmp(&(tb.id)()))
+                }
+            }
             _ => self.rank().cmp(&other.rank()),
         }
     }

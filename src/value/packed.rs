@@ -1,9 +1,9 @@
-//! Struct and tuple site values without allocation: every field is a fixed-width,
+//! Struct site values without allocation: every field is a fixed-width,
 //! order-preserving code ([`Packed`]), and a value is the fields' codes side by side in one
-//! `u128` ([`Value::Record`]).
+//! `u128` ([`Value::Record`](super::Value::Record)).
 //!
 //! `#[derive(SiteValue)]` on a struct of integers, booleans, reals, categories and other derived
-//! structs implements [`Packed`] and [`SiteValue`] for it; the fields may take at most 128 bits
+//! structs implements [`Packed`] and [`SiteValue`](super::SiteValue) for it; the fields may take at most 128 bits
 //! together (a compile-time check).
 //!
 //! ```
@@ -23,12 +23,11 @@
 //! assert!(Pose { x: -4, ..p }.to_value() < v); // ordered field by field
 //! ```
 
+use std::any::TypeId;
 use std::fmt;
 
-use super::{SiteValue, Value};
-
 /// A value held as a fixed-width code that orders as the values do: what the fields of a
-/// [`Value::Record`] are made of.
+/// [`Value::Record`](super::Value::Record) are made of.
 ///
 /// Implemented for `bool`, the integers up to 64 bits, `f32`/`f64` (in `total_cmp` order),
 /// `#[derive(Category)]` enums (as their index) and `#[derive(SiteValue)]` structs (as their
@@ -50,37 +49,39 @@ pub trait Packed: Sized {
     fn unpack(code: u128) -> Option<Self>;
 }
 
-/// What a [`Value::Record`] knows of its type: names, to print it and tell types apart, and
-/// how to print a code.
+/// What a [`Value::Record`](super::Value::Record) knows of its type: its name and fields, to print it, and its
+/// `TypeId`, to tell it from every other type.
 #[derive(Debug)]
 pub struct RecordType {
     /// The Rust type's name.
     pub name: &'static str,
-    /// The fields' names (`"0"`, `"1"`, … for a tuple struct or a tuple).
+    /// The fields' names (`"0"`, `"1"`, … for a tuple struct).
     pub fields: &'static [&'static str],
-    /// The fields' type names, in field order.
-    pub field_types: &'static [&'static str],
+    /// The type's `TypeId` (a function, so that the description is a constant).
+    pub id: fn() -> TypeId,
     /// Prints a code of this type (through the type's `Debug`).
     pub fmt: fn(u128, &mut fmt::Formatter<'_>) -> fmt::Result,
 }
 
 impl RecordType {
-    /// Whether two descriptions are of the same type: the same static, or the same names (a
-    /// static can be duplicated across crates).
+    /// Whether two descriptions are of the same type: the same static, or the same `TypeId`.
     #[inline]
     pub fn same_type(&self, other: &RecordType) -> bool {
-        std::ptr::eq(self, other) || self.same_names(other)
+        std::ptr::eq(self, other) || self.same_id(other)
     }
 
     // Out of line: the pointer test decides almost always, and comparing values stays small
     // enough to inline.
     #[cold]
     #[inline(never)]
-    fn same_names(&self, other: &RecordType) -> bool {
-        self.name == other.name
-            && self.fields == other.fields
-            && self.field_types == other.field_types
+    fn same_id(&self, other: &RecordType) -> bool {
+        (self.id)() == (other.id)()
     }
+}
+
+/// `TypeId::of::<T>`, as a function pointer for [`RecordType::id`].
+pub fn type_id_of<T: 'static>() -> TypeId {
+    TypeId::of::<T>()
 }
 
 /// Prints a code of `T` through `T`'s `Debug` (the `fmt` of a derived [`RecordType`]).
@@ -94,6 +95,10 @@ pub fn fmt_code<T: Packed + fmt::Debug>(code: u128, f: &mut fmt::Formatter<'_>) 
 /// `code` with a field of `bits` bits appended below it (the derive's packing step).
 #[inline]
 pub const fn push_field(code: u128, bits: u32, field: u128) -> u128 {
+    debug_assert!(
+        bits >= 128 || field >> bits == 0,
+        "a Packed code is wider than its BITS"
+    );
     if bits == 0 {
         code
     } else if bits >= 128 {
@@ -228,82 +233,6 @@ macro_rules! packed_real {
 }
 packed_real!(f32 => u32, f64 => u64);
 
-/// Tuples of two and three [`Packed`] values are records too (fields `"0"`, `"1"`, …).
-macro_rules! packed_tuple {
-    ($name:literal; $($t:ident $v:ident),+) => {
-        impl<$($t: Packed),+> Packed for ($($t,)+) {
-            const TYPE_NAME: &'static str = $name;
-            const BITS: u32 = {
-                let bits = 0 $(+ $t::BITS)+;
-                assert!(bits <= 128, "a tuple site value takes at most 128 bits");
-                bits
-            };
-            #[inline]
-            fn pack(&self) -> u128 {
-                let ($($v,)+) = self;
-                let code = 0;
-                $(let code = push_field(code, $t::BITS, $v.pack());)+
-                code
-            }
-            #[inline]
-            fn unpack(code: u128) -> Option<Self> {
-                let mut code = code;
-                packed_tuple!(@pop code; $($t $v),+);
-                if code != 0 {
-                    return None;
-                }
-                Some(($($v,)+))
-            }
-        }
-
-        impl<$($t),+> SiteValue for ($($t,)+)
-        where
-            $($t: Packed + Clone + fmt::Debug + Send + Sync + 'static),+
-        {
-            const TYPE_NAME: &'static str = $name;
-            #[inline]
-            fn to_value(&self) -> Value {
-                Value::Record { code: self.pack(), ty: Self::RECORD }
-            }
-            #[inline]
-            fn from_value(value: &Value) -> Option<Self> {
-                match value {
-                    Value::Record { code, ty } if ty.same_type(Self::RECORD) => Self::unpack(*code),
-                    _ => None,
-                }
-            }
-        }
-
-        impl<$($t),+> TupleRecord for ($($t,)+)
-        where
-            $($t: Packed + fmt::Debug),+
-        {
-            const RECORD: &'static RecordType = &RecordType {
-                name: $name,
-                fields: packed_tuple!(@fields $($t),+),
-                field_types: &[$($t::TYPE_NAME),+],
-                fmt: fmt_code::<Self>,
-            };
-        }
-    };
-    // Fields come off the code last first: the first field is the most significant.
-    (@pop $code:ident; $t:ident $v:ident $(, $rt:ident $rv:ident)*) => {
-        packed_tuple!(@pop $code; $($rt $rv),*);
-        let $v = $t::unpack(pop_field(&mut $code, $t::BITS))?;
-    };
-    (@pop $code:ident;) => {};
-    (@fields $a:ident, $b:ident) => { &["0", "1"] };
-    (@fields $a:ident, $b:ident, $c:ident) => { &["0", "1", "2"] };
-}
-
-/// The static description of a tuple's record type.
-trait TupleRecord {
-    const RECORD: &'static RecordType;
-}
-
-packed_tuple!("pair"; A a, B b);
-packed_tuple!("triple"; A a, B b, C c);
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -364,7 +293,7 @@ mod tests {
     #[test]
     fn a_record_makes_a_value_no_larger() {
         // An `i128` already sets the size: a code and a type pointer fit in the same 32 bytes.
-        assert_eq!(std::mem::size_of::<Value>(), 32);
+        assert_eq!(std::mem::size_of::<crate::value::Value>(), 32);
     }
 
     #[test]
@@ -372,22 +301,5 @@ mod tests {
         assert_eq!(bool::unpack(2), None);
         assert_eq!(u8::unpack(256), None);
         assert_eq!(i8::unpack(256), None);
-        assert_eq!(<(u8, u8)>::unpack(1 << 16), None);
-    }
-
-    #[test]
-    fn tuples_are_records_ordered_field_by_field() {
-        let v = (3i64, -4i64);
-        let val = v.to_value();
-        assert_eq!(<(i64, i64)>::from_value(&val), Some(v));
-        assert_eq!(val.to_string(), "(3, -4)");
-        assert!((2i64, 100i64).to_value() < val);
-        assert!((3i64, -5i64).to_value() < val);
-        // Another tuple type is not this one, even with the same code.
-        assert_eq!(<(i32, i32)>::from_value(&val), None);
-        assert_ne!((0u8, 0u8).to_value(), (0i8, 0i8).to_value());
-        let t = (true, 7u16, -1.25f64);
-        assert_eq!(<(bool, u16, f64)>::from_value(&t.to_value()), Some(t));
-        assert_eq!(t.to_value().type_name(), "triple");
     }
 }
