@@ -5,26 +5,16 @@ use quote::quote;
 use syn::{Data, DeriveInput, Fields, LitStr};
 
 pub(crate) fn expand(input: TokenStream) -> TokenStream {
-    match expand_inner(input) {
-        Ok(t) => t,
-        Err(e) => e.to_compile_error(),
-    }
+    crate::derive::derive(input, "Category", expand_enum)
 }
 
-fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
-    let input: DeriveInput = syn::parse2(input)?;
+fn expand_enum(input: &DeriveInput) -> syn::Result<TokenStream> {
     let Data::Enum(data) = &input.data else {
         return Err(syn::Error::new_spanned(
             &input.ident,
             "`Category` can only be derived for a fieldless enum; for a struct, derive `SiteValue`",
         ));
     };
-    if !input.generics.params.is_empty() {
-        return Err(syn::Error::new_spanned(
-            &input.generics,
-            "`Category` cannot be derived for a generic enum",
-        ));
-    }
     if data.variants.is_empty() {
         return Err(syn::Error::new_spanned(
             &input.ident,

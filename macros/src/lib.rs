@@ -7,6 +7,7 @@
 
 mod category;
 mod deps;
+mod derive;
 mod model;
 mod site;
 mod site_value;

@@ -7,26 +7,16 @@ use syn::spanned::Spanned;
 use syn::{Data, DeriveInput, Fields};
 
 pub(crate) fn expand(input: TokenStream) -> TokenStream {
-    match expand_inner(input) {
-        Ok(t) => t,
-        Err(e) => e.to_compile_error(),
-    }
+    crate::derive::derive(input, "SiteValue", expand_struct)
 }
 
-fn expand_inner(input: TokenStream) -> syn::Result<TokenStream> {
-    let input: DeriveInput = syn::parse2(input)?;
+fn expand_struct(input: &DeriveInput) -> syn::Result<TokenStream> {
     let Data::Struct(data) = &input.data else {
         return Err(syn::Error::new_spanned(
             &input.ident,
             "`SiteValue` can be derived for a struct; for a fieldless enum, derive `Category`",
         ));
     };
-    if !input.generics.params.is_empty() {
-        return Err(syn::Error::new_spanned(
-            &input.generics,
-            "`SiteValue` cannot be derived for a generic struct",
-        ));
-    }
     let name = &input.ident;
     let name_str = name.to_string();
     let field_types: Vec<&syn::Type> = data.fields.iter().map(|f| &f.ty).collect();

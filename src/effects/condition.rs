@@ -2,7 +2,7 @@
 
 use crate::dist::Distribution;
 use crate::effects::usage::Usage;
-use crate::effects::{Assignment, Effect, Graph, Handler, Msg, ValueSource, With};
+use crate::effects::{Assignment, Handler, Msg, ValueSource, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -16,7 +16,13 @@ use crate::real::Real;
 /// is `Send` but not `Sync`: run concurrent queries on clones, not on one shared value.
 pub type Conditioned<M> = With<M, Condition>;
 
-crate::effects::usage::assignment_effect!(Condition, Conditioned, "condition", "The evidence.");
+crate::effects::usage::assignment_effect!(
+    Condition,
+    Conditioned,
+    ConditionHandler,
+    "condition",
+    "The evidence."
+);
 
 /// The handler `Conditioned` installs.
 pub struct ConditionHandler<'a, H> {
@@ -46,25 +52,5 @@ impl<R: Real, H: Handler<R>> Handler<R> for ConditionHandler<'_, H> {
             self.usage.mark(i);
         }
         self.next.sample(msg)
-    }
-}
-
-impl Effect for Condition {
-    type Handler<'a, R: Real, H: Handler<R> + 'a> = ConditionHandler<'a, H>;
-    #[inline]
-    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> ConditionHandler<'a, H> {
-        ConditionHandler::new(&self.data, &self.usage, next)
-    }
-    #[inline]
-    fn check(&self, graph: &'static Graph) -> Result<()> {
-        self.check_data(graph)
-    }
-    #[inline]
-    fn begin(&self, graph: &'static Graph) {
-        self.begin_data(graph);
-    }
-    #[inline]
-    fn end(&self, graph: &'static Graph) -> Result<()> {
-        self.end_data(graph)
     }
 }

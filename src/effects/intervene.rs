@@ -2,7 +2,7 @@
 
 use crate::dist::Distribution;
 use crate::effects::usage::Usage;
-use crate::effects::{Assignment, Effect, Graph, Handler, Msg, With};
+use crate::effects::{Assignment, Handler, Msg, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -16,7 +16,13 @@ use crate::real::Real;
 /// error.
 pub type Intervened<M> = With<M, Intervene>;
 
-crate::effects::usage::assignment_effect!(Intervene, Intervened, "intervene", "The interventions.");
+crate::effects::usage::assignment_effect!(
+    Intervene,
+    Intervened,
+    InterveneHandler,
+    "intervene",
+    "The interventions."
+);
 
 /// The handler `Intervened` installs.
 pub struct InterveneHandler<'a, H> {
@@ -48,25 +54,5 @@ impl<R: Real, H: Handler<R>> Handler<R> for InterveneHandler<'_, H> {
             self.usage.mark(i);
         }
         self.next.sample(msg)
-    }
-}
-
-impl Effect for Intervene {
-    type Handler<'a, R: Real, H: Handler<R> + 'a> = InterveneHandler<'a, H>;
-    #[inline]
-    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> InterveneHandler<'a, H> {
-        InterveneHandler::new(&self.data, &self.usage, next)
-    }
-    #[inline]
-    fn check(&self, graph: &'static Graph) -> Result<()> {
-        self.check_data(graph)
-    }
-    #[inline]
-    fn begin(&self, graph: &'static Graph) {
-        self.begin_data(graph);
-    }
-    #[inline]
-    fn end(&self, graph: &'static Graph) -> Result<()> {
-        self.end_data(graph)
     }
 }

@@ -95,10 +95,10 @@ impl Clone for Usage {
 
 /// The parts every assignment-driven effect (`Condition`, `Intervene`) shares: its struct (the
 /// data, their visit flags, strictness), the model type alias and its constructor, `lenient`,
-/// `data`, and the strict checks (names checked before a query, visits checked after it),
-/// which the effect's [`Effect`](crate::effects::Effect) impl calls.
+/// `data`, and its [`Effect`](crate::effects::Effect) impl: the handler `$handler_ty` and the
+/// strict checks (names checked before a query, visits checked after it).
 macro_rules! assignment_effect {
-    ($effect:ident, $model:ident, $handler:literal, $data_doc:literal) => {
+    ($effect:ident, $model:ident, $handler_ty:ident, $handler:literal, $data_doc:literal) => {
         #[doc = concat!("The `", $handler, "` effect: its data and their visit bookkeeping.")]
         #[derive(Clone, Debug)]
         pub struct $effect {
@@ -131,26 +131,29 @@ macro_rules! assignment_effect {
             pub fn data(&self) -> &$crate::effects::Assignment {
                 &self.data
             }
+        }
 
+        impl $crate::effects::Effect for $effect {
+            type Handler<'a, R: $crate::real::Real, H: $crate::effects::Handler<R> + 'a> =
+                $handler_ty<'a, H>;
             #[inline]
-            fn check_data(
-                &self,
-                graph: &'static $crate::effects::Graph,
-            ) -> $crate::error::Result<()> {
+            fn handler<'a, R: $crate::real::Real, H: $crate::effects::Handler<R> + 'a>(
+                &'a self,
+                next: H,
+            ) -> $handler_ty<'a, H> {
+                $handler_ty::new(&self.data, &self.usage, next)
+            }
+            #[inline]
+            fn check(&self, graph: &'static $crate::effects::Graph) -> $crate::error::Result<()> {
                 self.data.check_names(graph, $handler)
             }
-
             #[inline]
-            fn begin_data(&self, graph: &'static $crate::effects::Graph) {
+            fn begin(&self, graph: &'static $crate::effects::Graph) {
                 self.usage.reset();
                 self.usage.resolve(&self.data, graph);
             }
-
             #[inline]
-            fn end_data(
-                &self,
-                graph: &'static $crate::effects::Graph,
-            ) -> $crate::error::Result<()> {
+            fn end(&self, graph: &'static $crate::effects::Graph) -> $crate::error::Result<()> {
                 if !self.strict {
                     return Ok(());
                 }
