@@ -30,24 +30,19 @@ fn expand_struct(input: &DeriveInput) -> syn::Result<TokenStream> {
         .map(|i| format_ident!("__f{}", i))
         .collect();
     // How the fields are read out of `self` and how `Self` is rebuilt from the temporaries.
-    let (field_names, accesses, build): (Vec<String>, Vec<TokenStream>, TokenStream) =
-        match &data.fields {
-            Fields::Named(f) => {
-                let idents: Vec<_> = f.named.iter().filter_map(|f| f.ident.clone()).collect();
-                let names: Vec<String> = idents.iter().map(ToString::to_string).collect();
-                let build = quote!(#name { #(#idents: #temps),* });
-                let accesses = idents.iter().map(|i| quote!(self.#i)).collect();
-                (names, accesses, build)
-            }
-            Fields::Unnamed(f) => {
-                let idx: Vec<syn::Index> = (0..f.unnamed.len()).map(syn::Index::from).collect();
-                let names: Vec<String> = (0..f.unnamed.len()).map(|i| i.to_string()).collect();
-                let build = quote!(#name(#(#temps),*));
-                let accesses = idx.iter().map(|i| quote!(self.#i)).collect();
-                (names, accesses, build)
-            }
-            Fields::Unit => (Vec::new(), Vec::new(), quote!(#name)),
-        };
+    let (accesses, build): (Vec<TokenStream>, TokenStream) = match &data.fields {
+        Fields::Named(f) => {
+            let idents: Vec<_> = f.named.iter().filter_map(|f| f.ident.clone()).collect();
+            let build = quote!(#name { #(#idents: #temps),* });
+            (idents.iter().map(|i| quote!(self.#i)).collect(), build)
+        }
+        Fields::Unnamed(f) => {
+            let idx: Vec<syn::Index> = (0..f.unnamed.len()).map(syn::Index::from).collect();
+            let build = quote!(#name(#(#temps),*));
+            (idx.iter().map(|i| quote!(self.#i)).collect(), build)
+        }
+        Fields::Unit => (Vec::new(), quote!(#name)),
+    };
     let too_wide = format!(
         "the fields of `{name_str}` take more than 128 bits: a struct site value packs its \
          fields into 128 bits; sample the fields as separate sites, or hold them in a vector"
@@ -60,7 +55,6 @@ fn expand_struct(input: &DeriveInput) -> syn::Result<TokenStream> {
             const __CARDESPOT_RECORD: &'static ::cardespot::value::RecordType = {
                 static TYPE: ::cardespot::value::RecordType = ::cardespot::value::RecordType {
                     name: #name_str,
-                    fields: &[#(#field_names),*],
                     id: ::cardespot::value::type_id_of::<#name>,
                     fmt: ::cardespot::value::fmt_code::<#name>,
                 };

@@ -170,17 +170,17 @@ macro_rules! assignment_effect {
                 }
             }
 
-            /// Turns off the check that every named site is visited during a query (names must
-            /// still be sites of the model): for data that names sites only some executions
-            /// reach.
+            /// The effect's [`lenient`]($effect::lenient): every named site must still be a
+            /// site of the model, but need not be visited.
+            #[must_use]
             pub fn lenient(mut self) -> Self {
-                self.effect.strict = false;
+                self.effect = self.effect.lenient();
                 self
             }
 
             #[doc = $data_doc]
             pub fn data(&self) -> &$crate::effects::Assignment {
-                &self.effect.data
+                self.effect.data()
             }
         }
     };

@@ -49,14 +49,12 @@ pub trait Packed: Sized {
     fn unpack(code: u128) -> Option<Self>;
 }
 
-/// What a [`Value::Record`](super::Value::Record) knows of its type: its name and fields, to print it, and its
+/// What a [`Value::Record`](super::Value::Record) knows of its type: its name, to print it, and its
 /// `TypeId`, to tell it from every other type.
 #[derive(Debug)]
 pub struct RecordType {
     /// The Rust type's name.
     pub name: &'static str,
-    /// The fields' names (`"0"`, `"1"`, … for a tuple struct).
-    pub fields: &'static [&'static str],
     /// The type's `TypeId` (a function, so that the description is a constant).
     pub id: fn() -> TypeId,
     /// Prints a code of this type (through the type's `Debug`).
