@@ -311,6 +311,7 @@ impl cardespot::effects::Effect for Temper {
     fn handler<'a, R: Real, H: cardespot::effects::Handler<R> + 'a>(
         &'a self,
         next: H,
+        _log: cardespot::effects::VisitLog<'a>,
     ) -> TemperHandler<H> {
         TemperHandler { beta: self.0, next }
     }
@@ -381,4 +382,134 @@ fn a_user_effect_composes_with_the_built_in_ones() {
         matches!(err, Error::InvalidQuery(ref s) if s.contains("tempering")),
         "{err}"
     );
+}
+
+/// A strict user effect: the query must visit site `.0` (unblocked) at least once. Its flag is
+/// in the query's log, not in the effect value.
+struct MustVisit(&'static str);
+
+struct MustVisitHandler<'a, H> {
+    name: &'static str,
+    log: cardespot::effects::VisitLog<'a>,
+    next: H,
+}
+
+impl<R: Real, H: cardespot::effects::Handler<R>> cardespot::effects::Handler<R>
+    for MustVisitHandler<'_, H>
+{
+    fn sample<D: cardespot::dist::Distribution<R>>(
+        &mut self,
+        msg: &mut cardespot::effects::Msg<'_, D, R>,
+    ) -> Result<()> {
+        if !msg.blocked && msg.addr.site.name == self.name {
+            self.log.mark(0);
+        }
+        self.next.sample(msg)
+    }
+}
+
+impl cardespot::effects::Effect for MustVisit {
+    type Handler<'a, R: Real, H: cardespot::effects::Handler<R> + 'a> = MustVisitHandler<'a, H>;
+    fn handler<'a, R: Real, H: cardespot::effects::Handler<R> + 'a>(
+        &'a self,
+        next: H,
+        log: cardespot::effects::VisitLog<'a>,
+    ) -> MustVisitHandler<'a, H> {
+        MustVisitHandler {
+            name: self.0,
+            log,
+            next,
+        }
+    }
+    fn visit_entries(&self) -> u32 {
+        1
+    }
+    fn end(
+        &self,
+        _graph: &'static cardespot::effects::Graph,
+        log: cardespot::effects::VisitLog<'_>,
+    ) -> Result<()> {
+        if log.visited(0) {
+            Ok(())
+        } else {
+            Err(Error::InvalidQuery(format!(
+                "site `{}` was never visited",
+                self.0
+            )))
+        }
+    }
+}
+
+#[test]
+fn a_strict_user_effect_gets_its_own_visit_slots() {
+    // condition (flag 0), the user's effect (flag 1), intervene (flag 2): each reads only its
+    // own flags.
+    let m = confounded()
+        .condition(values! { y => true })
+        .with(MustVisit("a"))
+        .intervene(values! { a => true });
+    let post = m.enumerate().unwrap();
+    close(
+        post.evidence(),
+        0.3 * p_y(true, true) + 0.7 * p_y(false, true),
+    );
+    // `u` hidden inside: the user's effect never sees it, and says so after the query; the
+    // condition and intervention around it still pass.
+    let err = confounded()
+        .block(&["u"])
+        .condition(values! { y => true })
+        .with(MustVisit("u"))
+        .intervene(values! { a => true })
+        .enumerate()
+        .unwrap_err();
+    assert!(
+        err.to_string().contains("site `u` was never visited"),
+        "{err}"
+    );
+    // And a strict `condition` outside the user's effect is told apart from it: `u` blocked
+    // inside both, the condition on `u` is the one reported.
+    let err = confounded()
+        .block(&["u"])
+        .with(MustVisit("a"))
+        .condition(values! { u => true })
+        .enumerate()
+        .unwrap_err();
+    assert!(
+        matches!(&err, Error::SiteNotVisited { handler: "condition", site, .. } if site == "u"),
+        "{err}"
+    );
+}
+
+#[test]
+fn one_wrapped_model_serves_queries_on_two_threads() {
+    // One value, shared by reference: each query keeps its own visit log, so concurrent
+    // queries give exactly the sequential answers, and a strict check still fails in each.
+    let m = confounded()
+        .condition(values! { y => true })
+        .intervene(values! { a => true });
+    let exact = m.enumerate().unwrap().evidence();
+    let sampled = m.importance(2_000, 3).unwrap().log_evidence();
+    let never = confounded().block(&["a"]).condition(values! { a => true });
+    let answers: Vec<(f64, f64, bool)> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..2)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut last = (0.0, 0.0, true);
+                    for _ in 0..200 {
+                        let e = m.enumerate().unwrap().evidence();
+                        let i = m.importance(2_000, 3).unwrap().log_evidence();
+                        let failed = matches!(never.enumerate(), Err(Error::SiteNotVisited { .. }));
+                        assert_eq!((e, i), (exact, sampled));
+                        last = (e, i, last.2 && failed);
+                    }
+                    last
+                })
+            })
+            .collect();
+        workers.into_iter().map(|w| w.join().unwrap()).collect()
+    });
+    for a in answers {
+        assert_eq!(a, (exact, sampled, true));
+    }
+    close(exact, 0.3 * p_y(true, true) + 0.7 * p_y(false, true));
 }

@@ -1,7 +1,7 @@
 //! `block`: hide sites from the handlers further out.
 
 use crate::dist::Distribution;
-use crate::effects::{Effect, Graph, Handler, Msg, With};
+use crate::effects::{Effect, Graph, Handler, Msg, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -70,7 +70,11 @@ impl<R: Real, H: Handler<R>> Handler<R> for BlockHandler<'_, H> {
 impl Effect for Hide {
     type Handler<'a, R: Real, H: Handler<R> + 'a> = BlockHandler<'a, H>;
     #[inline]
-    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> BlockHandler<'a, H> {
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(
+        &'a self,
+        next: H,
+        _log: VisitLog<'a>,
+    ) -> BlockHandler<'a, H> {
         BlockHandler::new(self, next)
     }
     #[inline]

@@ -1,8 +1,8 @@
 //! `condition`: fix sites to observed values; their `log_prob` enters the weight.
 
 use crate::dist::Distribution;
-use crate::effects::usage::Usage;
-use crate::effects::{Assignment, Handler, Msg, ValueSource, With};
+use crate::effects::visits::Resolved;
+use crate::effects::{Assignment, Handler, Msg, ValueSource, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -12,11 +12,11 @@ use crate::real::Real;
 /// model lacks, or one it never visits during a query, is an error; a value of the wrong type is
 /// an error at the site.
 ///
-/// The visited-sites bookkeeping lives in the effect (reset when a query starts), so the type
-/// is `Send` but not `Sync`: run concurrent queries on clones, not on one shared value.
+/// Which sites a query visited is kept by the query (see [`Visits`](crate::effects::Visits)),
+/// not in the model value: one value can serve concurrent queries.
 pub type Conditioned<M> = With<M, Condition>;
 
-crate::effects::usage::assignment_effect!(
+crate::effects::assignment_effect::assignment_effect!(
     Condition,
     Conditioned,
     ConditionHandler,
@@ -27,14 +27,26 @@ crate::effects::usage::assignment_effect!(
 /// The handler `Conditioned` installs.
 pub struct ConditionHandler<'a, H> {
     data: &'a Assignment,
-    usage: &'a Usage,
+    sites: &'a Resolved,
+    /// Entry `i`'s visit flag is `log`'s `i` (a lenient effect's log is empty).
+    log: VisitLog<'a>,
     next: H,
 }
 
 impl<'a, H> ConditionHandler<'a, H> {
     /// Conditions on `data`, then passes messages to `next`.
-    pub(crate) fn new(data: &'a Assignment, usage: &'a Usage, next: H) -> Self {
-        ConditionHandler { data, usage, next }
+    pub(crate) fn new(
+        data: &'a Assignment,
+        sites: &'a Resolved,
+        log: VisitLog<'a>,
+        next: H,
+    ) -> Self {
+        ConditionHandler {
+            data,
+            sites,
+            log,
+            next,
+        }
     }
 }
 
@@ -43,13 +55,13 @@ impl<R: Real, H: Handler<R>> Handler<R> for ConditionHandler<'_, H> {
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
         if !msg.blocked
             && !self.data.is_empty()
-            && let Some(i) = self.usage.find(self.data, &msg.addr)
+            && let Some(i) = self.sites.find(self.data, &msg.addr)
         {
             msg.set_value(
                 self.data.typed(i, "condition", &msg.addr)?,
                 ValueSource::Evidence,
             );
-            self.usage.mark(i);
+            self.log.mark(i);
         }
         self.next.sample(msg)
     }

@@ -4,7 +4,7 @@
 //!
 //! ```
 //! use cardespot::dist::Distribution;
-//! use cardespot::effects::{Effect, Handler, Msg};
+//! use cardespot::effects::{Effect, Handler, Msg, VisitLog};
 //! use cardespot::prelude::*;
 //!
 //! /// Tempering of the evidence: every observed site's log-prob times `beta` (the latent
@@ -27,7 +27,11 @@
 //!
 //! impl Effect for Temper {
 //!     type Handler<'a, R: Real, H: Handler<R> + 'a> = TemperHandler<H>;
-//!     fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> TemperHandler<H> {
+//!     fn handler<'a, R: Real, H: Handler<R> + 'a>(
+//!         &'a self,
+//!         next: H,
+//!         _log: VisitLog<'a>,
+//!     ) -> TemperHandler<H> {
 //!         TemperHandler { beta: self.0, next }
 //!     }
 //! }
@@ -46,7 +50,7 @@
 //! # Ok::<(), cardespot::Error>(())
 //! ```
 
-use crate::effects::{Graph, Handler, Model, ModelInfo};
+use crate::effects::{Graph, Handler, Model, ModelInfo, VisitLog};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -61,8 +65,20 @@ pub trait Effect {
     where
         Self: 'a;
 
-    /// The handler for one run.
-    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> Self::Handler<'a, R, H>;
+    /// The handler for one run. `log` holds the query's flags for the effect's
+    /// [`visit_entries`](Self::visit_entries): a strict effect calls `log.mark(i)` when a site
+    /// visit uses its entry `i` (outside a query the log keeps nothing).
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(
+        &'a self,
+        next: H,
+        log: VisitLog<'a>,
+    ) -> Self::Handler<'a, R, H>;
+
+    /// Called once when the effect is installed on a model: where an effect resolves the
+    /// names it uses against the model's graph.
+    fn bind(&mut self, graph: &'static Graph) {
+        let _ = graph;
+    }
 
     /// Checks the effect's settings and the names it uses against the model's graph; runners
     /// call it before a query.
@@ -74,28 +90,37 @@ pub trait Effect {
         Ok(())
     }
 
-    /// Resets the effect's per-query bookkeeping; runners call it before a query.
-    fn begin(&self, graph: &'static Graph) {
-        let _ = graph;
+    /// How many visit flags the effect keeps in a query (the entries whose visits it checks).
+    fn visit_entries(&self) -> u32 {
+        0
     }
 
-    /// Checks the effect's bookkeeping after a query (that every named site was visited).
+    /// Checks the query's flags of the effect's entries after it (that every named site was
+    /// visited).
     ///
     /// # Errors
     /// The effect's own ([`Error::SiteNotVisited`](crate::Error::SiteNotVisited)).
-    fn end(&self, graph: &'static Graph) -> Result<()> {
-        let _ = graph;
+    fn end(&self, graph: &'static Graph, log: VisitLog<'_>) -> Result<()> {
+        let _ = (graph, log);
         Ok(())
     }
 }
 
 /// A model run under an effect: every run installs the effect's handler in front of the
 /// runner's handlers; every query adds the effect's checks (its own first before the query,
-/// the model's first after it).
+/// the model's first after it). The effect's visit flags follow those of the effects inside.
 #[derive(Clone, Debug)]
 pub struct With<M, E> {
     pub(crate) model: M,
     pub(crate) effect: E,
+}
+
+impl<M: ModelInfo, E: Effect> With<M, E> {
+    /// `model` under `effect` (which [binds](Effect::bind) to the model's graph).
+    pub fn wrap(model: M, mut effect: E) -> Self {
+        effect.bind(model.graph());
+        With { model, effect }
+    }
 }
 
 impl<M, E> With<M, E> {
@@ -118,13 +143,14 @@ impl<M: ModelInfo, E: Effect> ModelInfo for With<M, E> {
         self.effect.check(self.graph())?;
         self.model.check_names()
     }
-    fn begin_query(&self) {
-        self.effect.begin(self.graph());
-        self.model.begin_query();
+    #[inline]
+    fn visit_slots(&self) -> u32 {
+        self.model.visit_slots() + self.effect.visit_entries()
     }
-    fn end_query(&self) -> Result<()> {
-        self.model.end_query()?;
-        self.effect.end(self.graph())
+    fn end_query(&self, log: VisitLog<'_>) -> Result<()> {
+        self.model.end_query(log)?;
+        self.effect
+            .end(self.graph(), log.from(self.model.visit_slots()))
     }
 }
 
@@ -132,7 +158,12 @@ impl<R: Real, M: Model<R>, E: Effect> Model<R> for With<M, E> {
     type Output = M::Output;
     #[inline]
     fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
-        let mut h = self.effect.handler::<R, &mut H>(handler);
-        self.model.run(&mut h)
+        self.run_in(VisitLog::none(), handler)
+    }
+    #[inline]
+    fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<M::Output> {
+        let own = log.from(self.model.visit_slots());
+        let mut h = self.effect.handler::<R, &mut H>(handler, own);
+        self.model.run_in(log, &mut h)
     }
 }

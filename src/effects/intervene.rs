@@ -1,8 +1,8 @@
 //! `intervene` (do): force sites to values, cut from their parents, adding nothing to the weight.
 
 use crate::dist::Distribution;
-use crate::effects::usage::Usage;
-use crate::effects::{Assignment, Handler, Msg, With};
+use crate::effects::visits::Resolved;
+use crate::effects::{Assignment, Handler, Msg, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -16,7 +16,7 @@ use crate::real::Real;
 /// error.
 pub type Intervened<M> = With<M, Intervene>;
 
-crate::effects::usage::assignment_effect!(
+crate::effects::assignment_effect::assignment_effect!(
     Intervene,
     Intervened,
     InterveneHandler,
@@ -27,14 +27,26 @@ crate::effects::usage::assignment_effect!(
 /// The handler `Intervened` installs.
 pub struct InterveneHandler<'a, H> {
     data: &'a Assignment,
-    usage: &'a Usage,
+    sites: &'a Resolved,
+    /// Entry `i`'s visit flag is `log`'s `i` (a lenient effect's log is empty).
+    log: VisitLog<'a>,
     next: H,
 }
 
 impl<'a, H> InterveneHandler<'a, H> {
     /// Intervenes with `data`, then passes messages to `next`.
-    pub(crate) fn new(data: &'a Assignment, usage: &'a Usage, next: H) -> Self {
-        InterveneHandler { data, usage, next }
+    pub(crate) fn new(
+        data: &'a Assignment,
+        sites: &'a Resolved,
+        log: VisitLog<'a>,
+        next: H,
+    ) -> Self {
+        InterveneHandler {
+            data,
+            sites,
+            log,
+            next,
+        }
     }
 }
 
@@ -43,7 +55,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for InterveneHandler<'_, H> {
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
         if !msg.blocked
             && !self.data.is_empty()
-            && let Some(i) = self.usage.find(self.data, &msg.addr)
+            && let Some(i) = self.sites.find(self.data, &msg.addr)
         {
             // Checked even when an inner intervention wins: a wrongly typed value is an error
             // wherever it sits in the stack.
@@ -51,7 +63,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for InterveneHandler<'_, H> {
             if msg.intervention.is_none() {
                 msg.intervention = Some(v);
             }
-            self.usage.mark(i);
+            self.log.mark(i);
         }
         self.next.sample(msg)
     }

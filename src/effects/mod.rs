@@ -48,6 +48,7 @@
 
 pub(crate) mod addr;
 mod assignment;
+pub(crate) mod assignment_effect;
 pub(crate) mod base;
 mod block;
 mod condition;
@@ -60,7 +61,7 @@ mod replay;
 mod scale;
 mod seed;
 mod trace;
-pub(crate) mod usage;
+pub(crate) mod visits;
 
 pub use addr::{Addr, AddrKey, Graph, Index, SiteInfo, SiteKind};
 pub use assignment::Assignment;
@@ -76,6 +77,7 @@ pub use replay::{Replay, ReplayHandler, Replayed};
 pub use scale::{Scale, ScaleHandler, Scaled};
 pub use seed::{Seed, SeedHandler, Seeded};
 pub use trace::{EntryKind, Trace, TraceEntry, TraceHandler};
+pub use visits::{VisitLog, Visits};
 
 /// The combinators that wrap a model in a handler; each returns a new model.
 pub trait ModelExt: ModelInfo + Sized {
@@ -119,10 +121,7 @@ pub trait ModelExt: ModelInfo + Sized {
 
     /// Runs the model under an effect of its own (see [`Effect`]).
     fn with<E: Effect>(self, effect: E) -> With<Self, E> {
-        With {
-            model: self,
-            effect,
-        }
+        With::wrap(self, effect)
     }
 }
 

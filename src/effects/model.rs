@@ -3,6 +3,7 @@
 
 use crate::effects::Graph;
 use crate::effects::Handler;
+use crate::effects::VisitLog;
 use crate::error::Result;
 use crate::real::Real;
 
@@ -21,14 +22,20 @@ pub trait ModelInfo {
         Ok(())
     }
 
-    /// Resets the per-query bookkeeping of wrapped handlers. Runners call it before a query.
-    fn begin_query(&self) {}
+    /// How many visit flags the strict effects wrapped around the model keep in a query (see
+    /// [`Visits`](crate::effects::Visits)); an effect's flags follow those of the effects
+    /// inside it.
+    fn visit_slots(&self) -> u32 {
+        0
+    }
 
-    /// Checks that every site named by a wrapped handler was visited during the query.
+    /// Checks that every site named by a wrapped strict effect was visited during the query,
+    /// whose runs kept `log` (the query's whole [`Visits`](crate::effects::Visits)).
     ///
     /// # Errors
     /// [`Error::SiteNotVisited`](crate::Error::SiteNotVisited) naming the site.
-    fn end_query(&self) -> Result<()> {
+    fn end_query(&self, log: VisitLog<'_>) -> Result<()> {
+        let _ = log;
         Ok(())
     }
 }
@@ -47,6 +54,18 @@ pub trait Model<R: Real = f64>: ModelInfo {
     /// # Errors
     /// Any error a handler raises at a site, or an error of the model's own code.
     fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<Self::Output>;
+
+    /// Run the program once within a query whose visit flags are `log` (see
+    /// [`Visits`](crate::effects::Visits)): what runners call. A combinator that wraps a model
+    /// passes `log` on to it; the default ignores it, as a model without effects may.
+    ///
+    /// # Errors
+    /// As [`run`](Self::run).
+    #[inline(always)]
+    fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<Self::Output> {
+        let _ = log;
+        self.run(handler)
+    }
 }
 
 impl<M: ModelInfo + ?Sized> ModelInfo for &M {
@@ -56,11 +75,12 @@ impl<M: ModelInfo + ?Sized> ModelInfo for &M {
     fn check_names(&self) -> Result<()> {
         (**self).check_names()
     }
-    fn begin_query(&self) {
-        (**self).begin_query();
+    #[inline]
+    fn visit_slots(&self) -> u32 {
+        (**self).visit_slots()
     }
-    fn end_query(&self) -> Result<()> {
-        (**self).end_query()
+    fn end_query(&self, log: VisitLog<'_>) -> Result<()> {
+        (**self).end_query(log)
     }
 }
 
@@ -69,5 +89,9 @@ impl<R: Real, M: Model<R> + ?Sized> Model<R> for &M {
     #[inline]
     fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<Self::Output> {
         (**self).run(handler)
+    }
+    #[inline]
+    fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<Self::Output> {
+        (**self).run_in(log, handler)
     }
 }

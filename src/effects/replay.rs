@@ -3,7 +3,7 @@
 use std::cell::Cell;
 
 use crate::dist::Distribution;
-use crate::effects::{Effect, EntryKind, Handler, Msg, Trace, ValueSource, With};
+use crate::effects::{Effect, EntryKind, Handler, Msg, Trace, ValueSource, VisitLog, With};
 use crate::error::{Error, Result};
 use crate::real::Real;
 use crate::value::SiteValue;
@@ -77,7 +77,11 @@ impl<R: Real, H: Handler<R>> Handler<R> for ReplayHandler<'_, H> {
 impl Effect for Replay {
     type Handler<'a, R: Real, H: Handler<R> + 'a> = ReplayHandler<'a, H>;
     #[inline]
-    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> ReplayHandler<'a, H> {
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(
+        &'a self,
+        next: H,
+        _log: VisitLog<'a>,
+    ) -> ReplayHandler<'a, H> {
         ReplayHandler::new(&self.trace, next)
     }
 }

@@ -1,7 +1,7 @@
 //! `scale`: multiply every site's log-prob by a factor (mini-batch rescaling, tempering).
 
 use crate::dist::Distribution;
-use crate::effects::{Effect, Graph, Handler, Msg, With};
+use crate::effects::{Effect, Graph, Handler, Msg, VisitLog, With};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
@@ -52,7 +52,11 @@ impl<R: Real, H: Handler<R>> Handler<R> for ScaleHandler<H> {
 impl Effect for Scale {
     type Handler<'a, R: Real, H: Handler<R> + 'a> = ScaleHandler<H>;
     #[inline]
-    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> ScaleHandler<H> {
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(
+        &'a self,
+        next: H,
+        _log: VisitLog<'a>,
+    ) -> ScaleHandler<H> {
         ScaleHandler::new(self.factor, next)
     }
     #[inline]

@@ -3,7 +3,7 @@
 use rand::SeedableRng;
 
 use crate::dist::Distribution;
-use crate::effects::{Effect, Handler, Msg, ValueSource, With};
+use crate::effects::{Effect, Handler, Msg, ValueSource, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
 use crate::rng::SiteRng;
@@ -58,7 +58,11 @@ impl<R: Real, H: Handler<R>> Handler<R> for SeedHandler<H> {
 impl Effect for Seed {
     type Handler<'a, R: Real, H: Handler<R> + 'a> = SeedHandler<H>;
     #[inline]
-    fn handler<'a, R: Real, H: Handler<R> + 'a>(&'a self, next: H) -> SeedHandler<H> {
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(
+        &'a self,
+        next: H,
+        _log: VisitLog<'a>,
+    ) -> SeedHandler<H> {
         SeedHandler::new(self.seed, next)
     }
 }

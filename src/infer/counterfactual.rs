@@ -49,10 +49,10 @@
 use smallvec::SmallVec;
 
 use crate::dist::Distribution;
-use crate::effects::usage::Usage;
+use crate::effects::visits::{Resolved, check_visited};
 use crate::effects::{
     Addr, Assignment, BlockHandler, ConditionHandler, Graph, Handler, Hide, InterveneHandler,
-    Model, ModelInfo, Msg, SiteInfo, ValueSource,
+    Model, ModelInfo, Msg, SiteInfo, ValueSource, VisitLog,
 };
 use crate::error::{Error, Result};
 use crate::real::Real;
@@ -65,8 +65,8 @@ pub struct Counterfactual<M> {
     evidence: Assignment,
     intervention: Assignment,
     exogenous: Vec<&'static SiteInfo>,
-    evidence_usage: Usage,
-    intervention_usage: Usage,
+    evidence_sites: Resolved,
+    intervention_sites: Resolved,
 }
 
 impl<M: ModelInfo> Counterfactual<M> {
@@ -78,15 +78,15 @@ impl<M: ModelInfo> Counterfactual<M> {
             .iter()
             .filter(|s| s.parents.is_empty())
             .collect();
-        let evidence_usage = Usage::new(evidence.len());
-        let intervention_usage = Usage::new(intervention.len());
+        let evidence_sites = Resolved::new(&evidence, model.graph());
+        let intervention_sites = Resolved::new(&intervention, model.graph());
         Counterfactual {
             model,
             evidence,
             intervention,
             exogenous,
-            evidence_usage,
-            intervention_usage,
+            evidence_sites,
+            intervention_sites,
         }
     }
 
@@ -106,6 +106,17 @@ impl<M: ModelInfo> Counterfactual<M> {
     /// The exogenous sites' names.
     pub fn exogenous(&self) -> Vec<&'static str> {
         self.exogenous.iter().map(|s| s.name).collect()
+    }
+
+    /// The visit flags of the evidence and of the intervention in a query's `log`: after
+    /// those of the model's own effects.
+    #[inline]
+    fn logs<'a>(&self, log: VisitLog<'a>) -> (VisitLog<'a>, VisitLog<'a>) {
+        let evidence = log.from(self.model.visit_slots());
+        (
+            evidence,
+            evidence.from(crate::cast::id32(self.evidence.len())),
+        )
     }
 }
 
@@ -177,21 +188,20 @@ impl<M: ModelInfo> ModelInfo for Counterfactual<M> {
             .check_names(self.graph(), "counterfactual intervention")?;
         self.model.check_names()
     }
-    fn begin_query(&self) {
-        self.evidence_usage.reset();
-        self.evidence_usage.resolve(&self.evidence, self.graph());
-        self.intervention_usage.reset();
-        self.intervention_usage
-            .resolve(&self.intervention, self.graph());
-        self.model.begin_query();
+    /// The model's, then one per evidence entry, then one per intervention entry.
+    #[inline]
+    fn visit_slots(&self) -> u32 {
+        self.model.visit_slots() + crate::cast::id32(self.evidence.len() + self.intervention.len())
     }
-    fn end_query(&self) -> Result<()> {
-        self.model.end_query()?;
-        self.evidence_usage
-            .check(&self.evidence, self.graph(), "counterfactual evidence")?;
-        self.intervention_usage.check(
+    fn end_query(&self, log: VisitLog<'_>) -> Result<()> {
+        self.model.end_query(log)?;
+        let (evidence, intervention) = self.logs(log);
+        let graph = self.graph();
+        check_visited(&self.evidence, evidence, graph, "counterfactual evidence")?;
+        check_visited(
             &self.intervention,
-            self.graph(),
+            intervention,
+            graph,
             "counterfactual intervention",
         )
     }
@@ -201,6 +211,11 @@ impl<R: Real, M: Model<R>> Model<R> for Counterfactual<M> {
     type Output = M::Output;
 
     fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
+        self.run_in(VisitLog::none(), handler)
+    }
+
+    fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<M::Output> {
+        let (evidence, intervention) = self.logs(log);
         let mut values: SmallVec<[(Addr, Value); 8]> = SmallVec::new();
         {
             // The factual world: scored, but hidden from the handlers outside.
@@ -211,15 +226,21 @@ impl<R: Real, M: Model<R>> Model<R> for Counterfactual<M> {
                 values: &mut values,
                 next: block,
             };
-            let mut cond = ConditionHandler::new(&self.evidence, &self.evidence_usage, abduct);
-            self.model.run(&mut cond)?;
+            let mut cond =
+                ConditionHandler::new(&self.evidence, &self.evidence_sites, evidence, abduct);
+            self.model.run_in(log, &mut cond)?;
         }
         let predict = Predict {
             values: &values,
             next: &mut *handler,
         };
-        let mut act = InterveneHandler::new(&self.intervention, &self.intervention_usage, predict);
-        self.model.run(&mut act)
+        let mut act = InterveneHandler::new(
+            &self.intervention,
+            &self.intervention_sites,
+            intervention,
+            predict,
+        );
+        self.model.run_in(log, &mut act)
     }
 }
 

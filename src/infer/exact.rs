@@ -87,6 +87,7 @@ pub fn enumerate_with<M: Model<f64>>(
         let start = records.len();
         let result = run_recorded(
             model,
+            query.log(),
             &mut e,
             recording,
             &mut records,

@@ -147,6 +147,7 @@ pub fn importance_with<M: Model<f64>>(
         let start = records.len();
         let result = run_recorded(
             model,
+            query.log(),
             &mut sampler,
             recording,
             &mut records,

@@ -20,7 +20,7 @@ pub use weighted::Record;
 
 use rand::SeedableRng;
 
-use crate::effects::{Model, ModelInfo, Sampler, Trace, TraceHandler};
+use crate::effects::{Model, ModelInfo, Sampler, Trace, TraceHandler, VisitLog, Visits};
 use crate::error::{Error, Result};
 use crate::rng::SiteRng;
 
@@ -34,7 +34,7 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
     let mut sampler = Sampler::<SiteRng, f64>::new(SiteRng::seed_from_u64(seed), true);
     let out = {
         let mut h = TraceHandler::new(&mut trace, &mut sampler);
-        model.run(&mut h)
+        model.run_in(query.log(), &mut h)
     };
     let out = match out {
         Ok(o) => o,
@@ -50,14 +50,15 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
 }
 
 /// The sequence every query follows: [`begin`](Self::begin) checks the names the handlers give
-/// against the model's graph and resets their per-query bookkeeping; the runner then executes
-/// the model; [`end`](Self::end) runs the strict handlers' check that every named site was
-/// visited. A runner whose executions fail (zero evidence included) returns before `end`:
+/// against the model's graph and sets up the query's visit flags; the runner then executes the
+/// model in them ([`Model::run_in`] with [`log`](Self::log)); [`end`](Self::end) runs the
+/// strict effects' check, on those flags, that every named site was visited. A runner whose executions fail (zero evidence included) returns before `end`:
 /// sites after impossible evidence are never reached. (A guard rather than a closure around
 /// the executions: with the sampler's loop inside a closure, the 5,000-particle query of
 /// `cargo bench --bench inference` measured 182–226 µs against 124–168 µs with the guard.)
 pub(crate) struct Query<'m, M: ModelInfo> {
     model: &'m M,
+    visits: Visits,
 }
 
 impl<'m, M: ModelInfo> Query<'m, M> {
@@ -68,8 +69,16 @@ impl<'m, M: ModelInfo> Query<'m, M> {
     #[inline]
     pub(crate) fn begin(model: &'m M) -> Result<Self> {
         model.check_names()?;
-        model.begin_query();
-        Ok(Self { model })
+        Ok(Self {
+            model,
+            visits: Visits::new(model.visit_slots()),
+        })
+    }
+
+    /// The query's visit flags, to run the model in.
+    #[inline]
+    pub(crate) fn log(&self) -> VisitLog<'_> {
+        self.visits.log()
     }
 
     /// Ends the query after successful executions.
@@ -78,7 +87,7 @@ impl<'m, M: ModelInfo> Query<'m, M> {
     /// [`Error::SiteNotVisited`] for a named site no execution visited.
     #[inline]
     pub(crate) fn end(self) -> Result<()> {
-        self.model.end_query()
+        self.model.end_query(self.visits.log())
     }
 }
 

@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use crate::dist::Distribution;
 use crate::effects::addr::RepeatCheck;
-use crate::effects::{Addr, AddrKey, Graph, Handler, Model, Msg, SiteInfo};
+use crate::effects::{Addr, AddrKey, Graph, Handler, Model, Msg, SiteInfo, VisitLog};
 use crate::error::{Error, Result};
 use crate::infer::{Row, Table};
 use crate::real::Real;
@@ -37,7 +37,7 @@ impl Record {
     }
 }
 
-/// Runs `model` once with the base runner `base`, appending what it records to `records` when
+/// Runs `model` once in the query's visit flags `log` with the base runner `base`, appending what it records to `records` when
 /// `recording` (only the sites in `only`, if given).
 ///
 /// # Errors
@@ -45,6 +45,7 @@ impl Record {
 #[inline(always)]
 pub(crate) fn run_recorded<M: Model<f64>, H: Handler<f64>>(
     model: &M,
+    log: VisitLog<'_>,
     base: &mut H,
     recording: bool,
     records: &mut Vec<(Addr, Value)>,
@@ -61,9 +62,9 @@ pub(crate) fn run_recorded<M: Model<f64>, H: Handler<f64>>(
             repeats,
             next: base,
         };
-        model.run(&mut rec)
+        model.run_in(log, &mut rec)
     } else {
-        model.run(base)
+        model.run_in(log, base)
     }
 }
 

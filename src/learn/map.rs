@@ -17,9 +17,9 @@ use rand::RngExt;
 use smallvec::SmallVec;
 
 use crate::dist::{Distribution, Support};
-use crate::effects::usage::Usage;
+use crate::effects::visits::{Resolved, check_visited};
 use crate::effects::{
-    Addr, ConditionHandler, Enumerator, Handler, Index, Model, Msg, SiteInfo, SiteKind,
+    Addr, ConditionHandler, Enumerator, Handler, Index, Model, Msg, SiteInfo, SiteKind, Visits,
 };
 use crate::error::{Error, Result};
 use crate::learn::adam::{Adam, AdamConfig};
@@ -202,15 +202,23 @@ fn log_sum_exp_var(xs: &[Var]) -> Var {
     s.ln() + m
 }
 
-/// The log-likelihood of one record, summing out its unobserved discrete sites.
+/// The log-likelihood of one record, summing out its unobserved discrete sites. With
+/// `unvisited`, the first site of the record no path visited is put there (when it is empty).
 fn record_log_lik<M: Model<Var>>(
     model: &M,
     state: &mut State,
-    record: &crate::effects::Assignment,
-    usage: &Usage,
+    (record, sites): (&crate::effects::Assignment, &Resolved),
     max_paths: usize,
     which: usize,
+    unvisited: Option<&mut Option<Error>>,
 ) -> Result<Var> {
+    // The record's own flags, kept only on the pass that checks them (once per record per fit;
+    // the model's own effects are not checked by the learner).
+    let visits = Visits::new(if unvisited.is_some() {
+        crate::cast::id32(record.len())
+    } else {
+        0
+    });
     let mut e = Enumerator::<Var>::new();
     let mut paths: SmallVec<[Var; 16]> = SmallVec::new();
     let mut zero_site = None;
@@ -228,7 +236,7 @@ fn record_log_lik<M: Model<Var>>(
                 state: &mut *state,
                 next: &mut e,
             };
-            let mut h = ConditionHandler::new(record, usage, ph);
+            let mut h = ConditionHandler::new(record, sites, visits.log(), ph);
             model.run(&mut h)
         };
         match result {
@@ -248,6 +256,11 @@ fn record_log_lik<M: Model<Var>>(
                 record
             ),
         });
+    }
+    if let Some(slot) = unvisited
+        && slot.is_none()
+    {
+        *slot = check_visited(record, visits.log(), model.graph(), "data record").err();
     }
     Ok(log_sum_exp_var(&paths))
 }
@@ -346,14 +359,12 @@ fn fit<M: Model<Var>>(
         });
     }
     let graph = model.graph();
-    let usages: Vec<Usage> = data
+    let resolved: Vec<Resolved> = data
         .groups()
         .iter()
         .map(|(rec, _)| {
             rec.check_names(graph, "data record")?;
-            let u = Usage::new(rec.len());
-            u.resolve(rec, graph);
-            Ok(u)
+            Ok(Resolved::new(rec, graph))
         })
         .collect::<Result<_>>()?;
     let n_total = data.total();
@@ -418,11 +429,14 @@ fn fit<M: Model<Var>>(
             }
         };
         let mut total = Var::constant(0.0);
-        for (i, ((rec, _), usage)) in data.groups().iter().zip(&usages).enumerate() {
+        let mut unvisited = None;
+        for (i, ((rec, _), sites)) in data.groups().iter().zip(&resolved).enumerate() {
             if counts[i] == 0 {
                 continue;
             }
-            let ll = match record_log_lik(model, &mut state, rec, usage, cfg.max_paths, i) {
+            let check = (!checked[i]).then_some(&mut unvisited);
+            let ll = match record_log_lik(model, &mut state, (rec, sites), cfg.max_paths, i, check)
+            {
                 // Possible at the start but not now: the steps drove a parameter onto the edge
                 // of its support (a learning rate too large), which is divergence.
                 Err(Error::ZeroEvidence { site }) if step > 0 => {
@@ -434,11 +448,11 @@ fn fit<M: Model<Var>>(
         }
         // Strictness: every site a record names must be visited (checked once per record, the
         // first time it is used).
-        for (i, (u, (rec, _))) in usages.iter().zip(data.groups()).enumerate() {
-            if counts[i] > 0 && !checked[i] {
-                u.check(rec, graph, "data record")?;
-                checked[i] = true;
-            }
+        if let Some(e) = unvisited {
+            return Err(e);
+        }
+        for (c, n) in checked.iter_mut().zip(&counts) {
+            *c |= *n > 0;
         }
         let loss = -(total + state.prior) / n_total as f64;
         if !last {

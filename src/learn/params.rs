@@ -1,12 +1,12 @@
 //! A fitted parameter set: saved to and loaded from JSON, and plugged back into a model.
 
-use std::cell::Cell;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use crate::dist::{Distribution, Support};
-use crate::effects::{AddrKey, Handler, Model, ModelInfo, Msg, SiteKind};
+use crate::effects::visits::not_visited;
+use crate::effects::{AddrKey, Handler, Model, ModelInfo, Msg, SiteKind, VisitLog};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
@@ -176,8 +176,6 @@ impl Params {
 pub struct WithParams<M> {
     model: M,
     keys: Vec<(AddrKey, SupportKind, Vec<f64>)>,
-    /// Which keys the current query has used (per value, so the type is not `Sync`).
-    used: Box<[Cell<bool>]>,
 }
 
 /// An address with `arity` index components, for a hint.
@@ -245,15 +243,15 @@ impl<M: ModelInfo> WithParams<M> {
             }
             keys.push((key, p.support, p.value.clone()));
         }
-        let used = keys.iter().map(|_| Cell::new(false)).collect();
-        Ok(WithParams { model, keys, used })
+        Ok(WithParams { model, keys })
     }
 }
 
 /// The handler [`WithParams`] installs.
 pub struct ParamValuesHandler<'a, H> {
     keys: &'a [(AddrKey, SupportKind, Vec<f64>)],
-    used: &'a [Cell<bool>],
+    /// Key `i`'s visit flag is `log`'s `i`.
+    log: VisitLog<'a>,
     next: H,
 }
 
@@ -288,7 +286,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
             return Ok(());
         };
         let (_, kind, v) = &self.keys[i];
-        self.used[i].set(true);
+        self.log.mark(i);
         let expected = SupportKind::from(support);
         if *kind != expected {
             return Err(Error::InvalidQuery(format!(
@@ -320,25 +318,22 @@ impl<M: ModelInfo> ModelInfo for WithParams<M> {
     fn check_names(&self) -> Result<()> {
         self.model.check_names()
     }
-    fn begin_query(&self) {
-        self.used.iter().for_each(|u| u.set(false));
-        self.model.begin_query();
+    #[inline]
+    fn visit_slots(&self) -> u32 {
+        self.model.visit_slots() + crate::cast::id32(self.keys.len())
     }
     /// A parameter no run of the query used (an index past the model's loops, say
     /// `p_uc[9,9]`) is an error: it would otherwise be silently ignored.
-    fn end_query(&self) -> Result<()> {
-        self.model.end_query()?;
-        match self.used.iter().position(|u| !u.get()) {
+    fn end_query(&self, log: VisitLog<'_>) -> Result<()> {
+        self.model.end_query(log)?;
+        let own = log.from(self.model.visit_slots());
+        match (0..self.keys.len()).find(|&i| !own.visited(i)) {
             None => Ok(()),
-            Some(i) => {
-                let graph = self.graph();
-                Err(Error::SiteNotVisited {
-                    handler: "with_params",
-                    site: self.keys[i].0.to_string(),
-                    model: graph.model,
-                    visited: graph.site_names().collect::<Vec<_>>().join(", "),
-                })
-            }
+            Some(i) => Err(not_visited(
+                "with_params",
+                self.keys[i].0.to_string(),
+                self.graph(),
+            )),
         }
     }
 }
@@ -347,11 +342,15 @@ impl<R: Real, M: Model<R>> Model<R> for WithParams<M> {
     type Output = M::Output;
     #[inline]
     fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
+        self.run_in(VisitLog::none(), handler)
+    }
+    #[inline]
+    fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<M::Output> {
         let mut h = ParamValuesHandler {
             keys: &self.keys,
-            used: &self.used,
+            log: log.from(self.model.visit_slots()),
             next: handler,
         };
-        self.model.run(&mut h)
+        self.model.run_in(log, &mut h)
     }
 }
