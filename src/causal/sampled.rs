@@ -9,6 +9,7 @@ use rand::RngExt;
 use crate::causal::problem::{CausalStep, Sites};
 use crate::causal::run::{ActionMode, Ran, sample_step, sample_twin};
 use crate::causal::semantics::{Counterfactual, Markov, ReflexObs, ReflexState, Semantics};
+use crate::effects::base::survived;
 use crate::error::{Error, Result};
 use crate::pomdp::{Pomdp, Step, ValuedAction, check_action};
 use crate::rng::keys::{CAUSAL_PROBE, CAUSAL_REFLEXES as REFLEX_STREAM};
@@ -100,20 +101,16 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
         let s0 = &problem.initial()[0].0;
         for a in 0..model.n_actions {
             let mut rng = stream(CAUSAL_PROBE, a as u64, 0);
-            match sample_step(
+            if let Some((ran, _)) = survived(sample_step(
                 &model.problem,
                 &model.sites,
                 s0,
                 ActionMode::Set(action::<P>(a)?),
                 None,
                 &mut rng,
-            ) {
-                Ok((ran, _)) => {
-                    model.check_reward(ran.reward, a)?;
-                    model.placeholder = model.placeholder.or(ran.obs);
-                }
-                Err(Error::Pruned) => {}
-                Err(e) => return Err(e),
+            ))? {
+                model.check_reward(ran.reward, a)?;
+                model.placeholder = model.placeholder.or(ran.obs);
             }
         }
         Ok(model)
@@ -194,26 +191,20 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
         mut run: impl FnMut(&mut SiteRng) -> Result<(RanOf<P>, f64)>,
     ) -> Result<Option<RanOf<P>>> {
         // The common case first: a run without evidence (an interventional step) is accepted.
-        match run(rng) {
-            Ok((ran, ll)) => {
-                if ll == 0.0 {
-                    return Ok(Some(ran));
-                }
-                if ll > 1e-12 {
-                    return Err(self.density_error(ll));
-                }
-                if rng.random::<f64>() < ll.exp() {
-                    return Ok(Some(ran));
-                }
+        if let Some((ran, ll)) = survived(run(rng))? {
+            if ll == 0.0 {
+                return Ok(Some(ran));
             }
-            Err(Error::Pruned) => {}
-            Err(e) => return Err(e),
+            if ll > 1e-12 {
+                return Err(self.density_error(ll));
+            }
+            if rng.random::<f64>() < ll.exp() {
+                return Ok(Some(ran));
+            }
         }
         for _ in 1..self.max_tries {
-            let (ran, ll) = match run(rng) {
-                Ok(r) => r,
-                Err(Error::Pruned) => continue,
-                Err(e) => return Err(e),
+            let Some((ran, ll)) = survived(run(rng))? else {
+                continue;
             };
             if ll == 0.0 {
                 return Ok(Some(ran));
@@ -407,11 +398,16 @@ impl<P: CausalStep> SampledPomdp<P, Counterfactual> {
     /// unintervened run is `r`.
     fn reflex_likelihood(&self, s: &P::State, r: P::Action, rng: &mut SiteRng) -> Result<f64> {
         let mode = ActionMode::Condition(r);
-        match sample_step(&self.problem, &self.sites, s, mode, None, &mut *rng) {
-            Ok((ran, ll)) if ll == ran.ll_action => return Ok(ll.exp()),
-            Ok(_) => {}
-            Err(Error::Pruned) => {}
-            Err(e) => return Err(e),
+        match survived(sample_step(
+            &self.problem,
+            &self.sites,
+            s,
+            mode,
+            None,
+            &mut *rng,
+        ))? {
+            Some((ran, ll)) if ll == ran.ll_action => return Ok(ll.exp()),
+            Some(_) | None => {}
         }
         Ok(if self.draw_reflex(s, rng)? == Some(r) {
             1.0

@@ -137,6 +137,21 @@ impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
     }
 }
 
+/// An execution's result with pruning taken out: `Ok(None)` when it stopped at probability
+/// zero ([`Error::Pruned`]: a weight of zero, not a failure), `Ok(Some(output))` when it ran
+/// to the end, and its error otherwise. The one place runners tell the two apart.
+///
+/// # Errors
+/// The execution's errors other than pruning.
+#[inline(always)]
+pub(crate) fn survived<T>(result: Result<T>) -> Result<Option<T>> {
+    match result {
+        Ok(out) => Ok(Some(out)),
+        Err(Error::Pruned) => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
 /// Scores a value given to a site (evidence, or imposed by a handler): its scaled log-prob, or
 /// [`Error::Pruned`] at probability zero, remembering the site when it was evidence.
 #[inline]
@@ -191,6 +206,8 @@ pub struct Enumerator<R: Real = f64> {
     /// The most sites one execution may visit (as the sampler's).
     pub(crate) max_sites: usize,
     sites: usize,
+    /// The executions [`next_path`](Self::next_path) has begun.
+    executions: usize,
 }
 
 impl<R: Real> Default for Enumerator<R> {
@@ -209,7 +226,26 @@ impl<R: Real> Enumerator<R> {
             zero_site: None,
             max_sites: DEFAULT_MAX_SITES,
             sites: 0,
+            executions: 0,
         }
+    }
+
+    /// Begins the next execution of a runner's loop over the paths (`while e.next_path(max)?
+    /// { run the model once }`): `true` with the enumerator reset for it, `false` once every
+    /// path has been executed.
+    ///
+    /// # Errors
+    /// [`Error::TooManyExecutions`] when path `max + 1` would begin.
+    pub(crate) fn next_path(&mut self, max: usize) -> Result<bool> {
+        if self.executions > 0 && !self.advance() {
+            return Ok(false);
+        }
+        self.executions += 1;
+        if self.executions > max {
+            return Err(Error::TooManyExecutions { limit: max });
+        }
+        self.reset();
+        Ok(true)
     }
 
     /// Σ scaled log-prob of every non-intervened site on the last path.

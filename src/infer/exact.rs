@@ -4,8 +4,11 @@ use std::fmt::Debug;
 
 use crate::effects::DEFAULT_MAX_SITES;
 use crate::effects::addr::RepeatCheck;
+use crate::effects::base::survived;
 use crate::effects::{Enumerator, Model};
-use crate::error::{Error, Result};
+#[cfg(doc)]
+use crate::error::Error;
+use crate::error::Result;
 use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
 use crate::infer::weighted::{Record, Weighted, ZeroSites, run_recorded};
 use crate::infer::{Row, Table};
@@ -75,15 +78,7 @@ pub fn enumerate_with<M: Model<f64>>(
     let mut repeats = RepeatCheck::default();
     let only = opts.record.resolve(model.graph())?;
     let mut zero_sites = ZeroSites::default();
-    let mut executions = 0usize;
-    loop {
-        executions += 1;
-        if executions > opts.max_executions {
-            return Err(Error::TooManyExecutions {
-                limit: opts.max_executions,
-            });
-        }
-        e.reset();
+    while e.next_path(opts.max_executions)? {
         let start = records.len();
         let result = run_recorded(
             model,
@@ -94,8 +89,8 @@ pub fn enumerate_with<M: Model<f64>>(
             only.as_deref(),
             &mut repeats,
         );
-        match result {
-            Ok(out) => {
+        match survived(result)? {
+            Some(out) => {
                 if e.log_joint > f64::NEG_INFINITY {
                     check_memory(
                         "exact enumeration",
@@ -115,14 +110,10 @@ pub fn enumerate_with<M: Model<f64>>(
                     records.truncate(start);
                 }
             }
-            Err(Error::Pruned) => {
+            None => {
                 records.truncate(start);
                 zero_sites.count(e.zero_site);
             }
-            Err(err) => return Err(err),
-        }
-        if !e.advance() {
-            break;
         }
     }
     if outputs.is_empty() {

@@ -6,6 +6,7 @@ use rand::SeedableRng;
 
 use crate::effects::DEFAULT_MAX_SITES;
 use crate::effects::addr::RepeatCheck;
+use crate::effects::base::survived;
 use crate::effects::{Model, Sampler};
 use crate::error::{Error, Result};
 use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
@@ -154,8 +155,8 @@ pub fn importance_with<M: Model<f64>>(
             only.as_deref(),
             &mut repeats,
         );
-        match result {
-            Ok(out) => {
+        match survived(result)? {
+            Some(out) => {
                 outputs.push(out);
                 log_w.push(sampler.log_likelihood);
                 if recording {
@@ -169,11 +170,10 @@ pub fn importance_with<M: Model<f64>>(
                     ranges.push(record_range(start, records.len())?);
                 }
             }
-            Err(Error::Pruned) => {
+            None => {
                 records.truncate(start);
                 zero_sites.count(sampler.zero_site);
             }
-            Err(e) => return Err(e),
         }
     }
     let finite = log_w.iter().any(|w| *w > f64::NEG_INFINITY);

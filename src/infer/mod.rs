@@ -20,6 +20,7 @@ pub use weighted::Record;
 
 use rand::SeedableRng;
 
+use crate::effects::base::survived;
 use crate::effects::{Model, ModelInfo, Sampler, Trace, TraceHandler, VisitLog, Visits};
 use crate::error::{Error, Result};
 use crate::rng::SiteRng;
@@ -36,14 +37,10 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
         let mut h = TraceHandler::new(&mut trace, &mut sampler);
         model.run_in(query.log(), &mut h)
     };
-    let out = match out {
-        Ok(o) => o,
-        Err(Error::Pruned) => {
-            return Err(Error::ZeroEvidence {
-                site: sampler.zero_site.map_or("(none)", |s| s.name).to_string(),
-            });
-        }
-        Err(e) => return Err(e),
+    let Some(out) = survived(out)? else {
+        return Err(Error::ZeroEvidence {
+            site: sampler.zero_site.map_or("(none)", |s| s.name).to_string(),
+        });
     };
     query.end()?;
     Ok((out, trace))

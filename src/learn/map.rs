@@ -17,6 +17,7 @@ use rand::RngExt;
 use smallvec::SmallVec;
 
 use crate::dist::{Distribution, Support};
+use crate::effects::base::survived;
 use crate::effects::visits::{Resolved, check_visited};
 use crate::effects::{
     Addr, ConditionHandler, Enumerator, Handler, Index, Model, Msg, SiteInfo, SiteKind, Visits,
@@ -222,13 +223,7 @@ fn record_log_lik<M: Model<Var>>(
     let mut e = Enumerator::<Var>::new();
     let mut paths: SmallVec<[Var; 16]> = SmallVec::new();
     let mut zero_site = None;
-    let mut visited = 0;
-    loop {
-        visited += 1;
-        if visited > max_paths {
-            return Err(Error::TooManyExecutions { limit: max_paths });
-        }
-        e.reset();
+    while e.next_path(max_paths)? {
         state.cursor = 0;
         let result = {
             // Records first (innermost), so an observed continuous site is data, not a parameter.
@@ -239,13 +234,9 @@ fn record_log_lik<M: Model<Var>>(
             let mut h = ConditionHandler::new(record, sites, visits.log(), ph);
             model.run(&mut h)
         };
-        match result {
-            Ok(_) => paths.push(e.log_joint),
-            Err(Error::Pruned) => zero_site = zero_site.or(e.zero_site),
-            Err(err) => return Err(err),
-        }
-        if !e.advance() {
-            break;
+        match survived(result)? {
+            Some(_) => paths.push(e.log_joint),
+            None => zero_site = zero_site.or(e.zero_site),
         }
     }
     if paths.is_empty() {
