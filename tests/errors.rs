@@ -159,6 +159,44 @@ fn a_duplicate_address_at_run_time_is_an_error() {
 }
 
 #[test]
+fn a_conditioned_address_visited_twice_is_an_error_without_recording() {
+    // Recording nothing, no trace sees the repeat; the condition does, where it would
+    // otherwise weigh the evidence twice. Lenient or strict, by enumeration or by sampling.
+    let none = cardespot::infer::EnumerateOptions {
+        record: cardespot::infer::Record::Nothing,
+        ..Default::default()
+    };
+    for lenient in [false, true] {
+        let c = repeated(2).condition(values! { "x[0]" => 1usize });
+        let c = if lenient { c.lenient() } else { c };
+        let e = cardespot::infer::enumerate_with(&c, none.clone()).unwrap_err();
+        assert!(
+            matches!(&e, Error::DuplicateAddress { site } if site == "x[0]"),
+            "{e}"
+        );
+        let opts = cardespot::infer::ImportanceOptions {
+            particles: 10,
+            seed: 1,
+            record: cardespot::infer::Record::Nothing,
+            ..Default::default()
+        };
+        let e = cardespot::infer::importance_with(&c, opts).unwrap_err();
+        assert!(matches!(e, Error::DuplicateAddress { .. }), "{e}");
+    }
+    let e = repeated(2)
+        .intervene(values! { "x[0]" => 1usize })
+        .enumerate()
+        .unwrap_err();
+    assert!(matches!(e, Error::DuplicateAddress { .. }), "{e}");
+    // Visited once per execution, over many executions, is fine.
+    let q = repeated(1)
+        .condition(values! { "x[0]" => 1usize })
+        .enumerate()
+        .unwrap();
+    assert!((q.evidence() - 0.5).abs() < 1e-12);
+}
+
+#[test]
 fn a_malformed_address_is_an_error() {
     let e = Assignment::new().with("x[a]", 1usize).unwrap_err();
     assert!(matches!(e, Error::BadAddress { .. }), "{e}");

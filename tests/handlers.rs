@@ -402,7 +402,8 @@ impl<R: Real, H: cardespot::effects::Handler<R>> cardespot::effects::Handler<R>
         msg: &mut cardespot::effects::Msg<'_, D, R>,
     ) -> Result<()> {
         if !msg.blocked && msg.addr.site.name == self.name {
-            self.log.mark(0);
+            // Visited twice in one execution is fine for this effect.
+            let _ = self.log.mark(0);
         }
         self.next.sample(msg)
     }

@@ -59,14 +59,11 @@ macro_rules! assignment_effect {
             fn check(&self, graph: &'static $crate::effects::Graph) -> $crate::error::Result<()> {
                 self.data.check_names(graph, $handler)
             }
-            /// One flag per entry, none when lenient (nothing to check).
+            /// One flag per entry (a lenient effect's too: they also catch an address visited
+            /// twice in one execution).
             #[inline]
             fn visit_entries(&self) -> u32 {
-                if self.strict {
-                    $crate::cast::id32(self.data.len())
-                } else {
-                    0
-                }
+                $crate::cast::id32(self.data.len())
             }
             fn end(
                 &self,

@@ -1,7 +1,7 @@
 //! `condition`: fix sites to observed values; their `log_prob` enters the weight.
 
 use crate::dist::Distribution;
-use crate::effects::visits::Resolved;
+use crate::effects::visits::{Resolved, visited_twice};
 use crate::effects::{Assignment, Handler, Msg, ValueSource, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
@@ -61,7 +61,9 @@ impl<R: Real, H: Handler<R>> Handler<R> for ConditionHandler<'_, H> {
                 self.data.typed(i, "condition", &msg.addr)?,
                 ValueSource::Evidence,
             );
-            self.log.mark(i);
+            if !self.log.mark(i) {
+                return Err(visited_twice(&msg.addr));
+            }
         }
         self.next.sample(msg)
     }

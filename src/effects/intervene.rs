@@ -1,7 +1,7 @@
 //! `intervene` (do): force sites to values, cut from their parents, adding nothing to the weight.
 
 use crate::dist::Distribution;
-use crate::effects::visits::Resolved;
+use crate::effects::visits::{Resolved, visited_twice};
 use crate::effects::{Assignment, Handler, Msg, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
@@ -63,7 +63,9 @@ impl<R: Real, H: Handler<R>> Handler<R> for InterveneHandler<'_, H> {
             if msg.intervention.is_none() {
                 msg.intervention = Some(v);
             }
-            self.log.mark(i);
+            if !self.log.mark(i) {
+                return Err(visited_twice(&msg.addr));
+            }
         }
         self.next.sample(msg)
     }

@@ -35,33 +35,54 @@ use smallvec::SmallVec;
 use crate::effects::{Addr, Assignment, Graph, SiteInfo};
 use crate::error::{Error, Result};
 
-/// A query's visit flags: one per entry of every strict effect around the model (inline up to
-/// 32, so most queries allocate nothing for them).
+/// A query's visit flags: one per entry of every assignment-driven effect around the model
+/// (inline up to 32, so most queries allocate nothing for them). Each flag holds the number of
+/// the last execution that used its entry (0: none yet), so a second use within one execution
+/// (an address visited twice) is caught too.
 #[derive(Debug, Default)]
 pub struct Visits {
-    flags: SmallVec<[Cell<bool>; 32]>,
+    flags: SmallVec<[Cell<u64>; 32]>,
+    /// The number of the execution under way (0 before the first).
+    run: Cell<u64>,
 }
 
 impl Visits {
     /// `n` flags, none set.
     pub fn new(n: u32) -> Self {
         Visits {
-            flags: (0..n).map(|_| Cell::new(false)).collect(),
+            flags: (0..n).map(|_| Cell::new(0)).collect(),
+            run: Cell::new(0),
         }
     }
 
-    /// The whole log, to run a model in.
+    /// The whole log for the next execution, to run a model in.
+    #[inline]
+    pub fn next_run(&self) -> VisitLog<'_> {
+        let run = self.run.get() + 1;
+        self.run.set(run);
+        VisitLog {
+            flags: &self.flags,
+            run,
+        }
+    }
+
+    /// The whole log, to read after the executions.
     #[inline]
     pub fn log(&self) -> VisitLog<'_> {
-        VisitLog { flags: &self.flags }
+        VisitLog {
+            flags: &self.flags,
+            run: self.run.get(),
+        }
     }
 }
 
-/// A part of a query's [`Visits`]: the flags of one effect's entries (or of every effect
-/// around a model). Copy it freely; setting a flag is one store.
+/// A part of a query's [`Visits`] during one execution: the flags of one effect's entries (or
+/// of every effect around a model). Copy it freely; setting a flag is one compare and one
+/// store.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct VisitLog<'a> {
-    flags: &'a [Cell<bool>],
+    flags: &'a [Cell<u64>],
+    run: u64,
 }
 
 impl<'a> VisitLog<'a> {
@@ -69,7 +90,7 @@ impl<'a> VisitLog<'a> {
     /// query passes.
     #[inline]
     pub fn none() -> Self {
-        VisitLog { flags: &[] }
+        VisitLog { flags: &[], run: 0 }
     }
 
     /// The part from flag `first` on: the log of the effect whose entries start there.
@@ -77,21 +98,26 @@ impl<'a> VisitLog<'a> {
     pub fn from(self, first: u32) -> Self {
         VisitLog {
             flags: self.flags.get(first as usize..).unwrap_or(&[]),
+            run: self.run,
         }
     }
 
-    /// Records a visit of entry `i` (nothing past the log's end: a run outside a query).
+    /// Records a visit of entry `i`; `false` when this execution had visited it already (an
+    /// address visited twice). Past the log's end (a run outside a query) it keeps nothing and
+    /// says `true`.
     #[inline(always)]
-    pub fn mark(&self, i: usize) {
-        if let Some(f) = self.flags.get(i) {
-            f.set(true);
+    #[must_use = "`false` means the execution visited the entry's address twice"]
+    pub fn mark(&self, i: usize) -> bool {
+        match self.flags.get(i) {
+            Some(f) => f.replace(self.run) != self.run,
+            None => true,
         }
     }
 
-    /// Whether entry `i` was visited.
+    /// Whether entry `i` was visited by some execution.
     #[inline]
     pub fn visited(&self, i: usize) -> bool {
-        self.flags.get(i).is_some_and(Cell::get)
+        self.flags.get(i).is_some_and(|f| f.get() != 0)
     }
 }
 
@@ -140,6 +166,15 @@ pub(crate) fn check_visited(
     }
 }
 
+/// [`Error::DuplicateAddress`]: an execution visited the address of an entry twice.
+#[cold]
+#[inline(never)]
+pub(crate) fn visited_twice(addr: &Addr) -> Error {
+    Error::DuplicateAddress {
+        site: addr.to_string(),
+    }
+}
+
 /// [`Error::SiteNotVisited`] for `site`, listing the model's sites.
 pub(crate) fn not_visited(handler: &'static str, site: String, graph: &Graph) -> Error {
     Error::SiteNotVisited {
@@ -157,14 +192,18 @@ mod tests {
     #[test]
     fn each_part_sees_its_own_flags() {
         let v = Visits::new(70);
-        let (inner, outer) = (v.log(), v.log().from(40));
-        inner.mark(3);
-        outer.mark(2);
-        outer.mark(1_000); // past the end: nothing
+        let run = v.next_run();
+        let (inner, outer) = (run, run.from(40));
+        assert!(inner.mark(3) && outer.mark(2));
+        assert!(outer.mark(1_000)); // past the end: nothing
         assert!(inner.visited(3) && inner.visited(42) && outer.visited(2));
         assert!(!inner.visited(2) && !outer.visited(3) && !inner.visited(70));
         assert_eq!(v.log().from(100).flags.len(), 0);
-        VisitLog::none().mark(0);
+        assert!(VisitLog::none().mark(0) && VisitLog::none().mark(0));
         assert!(!VisitLog::none().visited(0));
+        // A second use in one execution is reported; in the next it is not.
+        assert!(!inner.mark(3));
+        let next = v.next_run();
+        assert!(next.mark(3) && !next.mark(3) && next.visited(42));
     }
 }

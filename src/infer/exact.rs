@@ -82,7 +82,7 @@ pub fn enumerate_with<M: Model<f64>>(
         let start = records.len();
         let result = run_recorded(
             model,
-            query.log(),
+            query.next_run(),
             &mut e,
             recording,
             &mut records,

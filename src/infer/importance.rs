@@ -148,7 +148,7 @@ pub fn importance_with<M: Model<f64>>(
         let start = records.len();
         let result = run_recorded(
             model,
-            query.log(),
+            query.next_run(),
             &mut sampler,
             recording,
             &mut records,

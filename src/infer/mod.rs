@@ -35,7 +35,7 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
     let mut sampler = Sampler::<SiteRng, f64>::new(SiteRng::seed_from_u64(seed), true);
     let out = {
         let mut h = TraceHandler::new(&mut trace, &mut sampler);
-        model.run_in(query.log(), &mut h)
+        model.run_in(query.next_run(), &mut h)
     };
     let Some(out) = survived(out)? else {
         return Err(Error::ZeroEvidence {
@@ -48,7 +48,7 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
 
 /// The sequence every query follows: [`begin`](Self::begin) checks the names the handlers give
 /// against the model's graph and sets up the query's visit flags; the runner then executes the
-/// model in them ([`Model::run_in`] with [`log`](Self::log)); [`end`](Self::end) runs the
+/// model in them ([`Model::run_in`] with [`next_run`](Self::next_run)); [`end`](Self::end) runs the
 /// strict effects' check, on those flags, that every named site was visited. A runner whose executions fail (zero evidence included) returns before `end`:
 /// sites after impossible evidence are never reached. (A guard rather than a closure around
 /// the executions: with the sampler's loop inside a closure, the 5,000-particle query of
@@ -72,10 +72,10 @@ impl<'m, M: ModelInfo> Query<'m, M> {
         })
     }
 
-    /// The query's visit flags, to run the model in.
+    /// The query's visit flags for its next execution, to run the model in.
     #[inline]
-    pub(crate) fn log(&self) -> VisitLog<'_> {
-        self.visits.log()
+    pub(crate) fn next_run(&self) -> VisitLog<'_> {
+        self.visits.next_run()
     }
 
     /// Ends the query after successful executions.

@@ -231,7 +231,7 @@ fn record_log_lik<M: Model<Var>>(
                 state: &mut *state,
                 next: &mut e,
             };
-            let mut h = ConditionHandler::new(record, sites, visits.log(), ph);
+            let mut h = ConditionHandler::new(record, sites, visits.next_run(), ph);
             model.run(&mut h)
         };
         match survived(result)? {

@@ -286,7 +286,8 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
             return Ok(());
         };
         let (_, kind, v) = &self.keys[i];
-        self.log.mark(i);
+        // A parameter's site visited twice in one run uses the one value twice: not an error.
+        let _ = self.log.mark(i);
         let expected = SupportKind::from(support);
         if *kind != expected {
             return Err(Error::InvalidQuery(format!(
