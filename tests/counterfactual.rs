@@ -30,6 +30,43 @@ fn exogenous_sites_are_those_without_parents() {
 }
 
 #[test]
+fn a_counterfactual_of_a_model_with_effects_of_its_own() {
+    // The model's own condition or intervention is used once in each world of an execution:
+    // not an address visited twice. With U₂ forced to 1, Y = not U₁; seeing Y = 1 means
+    // U₁ = 0, and had X been 0, Y = 0 xor 1 = 1.
+    let q = xor()
+        .intervene(values! { u2 => true })
+        .counterfactual(values! { y => true }, values! { x => false })
+        .enumerate()
+        .unwrap();
+    close(q.probability(|y| *y), 1.0);
+    close(q.evidence(), 0.4);
+    // Conditioned on U₂ = 1 instead: the same answer, with the evidence P(U₂ = 1, Y = 1).
+    let q = xor()
+        .condition(values! { u2 => true })
+        .counterfactual(values! { y => true }, values! { x => false })
+        .enumerate()
+        .unwrap();
+    close(q.probability(|y| *y), 1.0);
+    close(q.evidence(), 0.3 * 0.4);
+    // A counterfactual of a counterfactual: the inner one's evidence is used in each world.
+    let inner = xor().counterfactual(values! { y => true }, values! {});
+    let q = inner
+        .counterfactual(values! {}, values! { x => false })
+        .enumerate()
+        .unwrap();
+    close(q.evidence(), 0.54);
+    // And its strictness still holds: a site the model never visits is reported.
+    let e = xor()
+        .block(&["u2"])
+        .condition(values! { u2 => true })
+        .counterfactual(values! { y => true }, values! { x => false })
+        .enumerate()
+        .unwrap_err();
+    assert!(matches!(e, Error::SiteNotVisited { .. }), "{e}");
+}
+
+#[test]
 fn hand_checkable_counterfactuals_on_xor() {
     // Saw X = 1, Y = 1, so U₂ = 0; had X been 0, Y = 0 xor 0 = 0.
     let q = xor()

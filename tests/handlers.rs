@@ -514,3 +514,20 @@ fn one_wrapped_model_serves_queries_on_two_threads() {
     }
     close(exact, 0.3 * p_y(true, true) + 0.7 * p_y(false, true));
 }
+
+#[test]
+fn wrapped_models_are_send_and_sync() {
+    // What one value shared across threads needs (checked at compile time).
+    fn shareable<T: Send + Sync>(_: &T) {}
+    let m = confounded();
+    shareable(&m.condition(values! { y => true }));
+    shareable(&m.intervene(values! { a => true }).lenient());
+    shareable(&m.block(&["u"]).scale(0.5).seed(3));
+    shareable(&m.replay(m.trace(1).unwrap().1));
+    shareable(&m.with(Temper(0.5)).with(MustVisit("a")));
+    shareable(&cardespot::infer::CounterfactualExt::counterfactual(
+        m,
+        values! { y => true },
+        values! { a => false },
+    ));
+}

@@ -1,6 +1,6 @@
 //! The parts `condition` and `intervene` share: an [`Assignment`](crate::effects::Assignment)
 //! resolved to the model's sites, and the strict check that a query visited every entry (its
-//! visits kept per query, in the base runner's [`Visits`](crate::effects::Visits)).
+//! visits kept per query, in the query's [`Visits`](crate::effects::Visits)).
 
 /// The parts every assignment-driven effect (`Condition`, `Intervene`) shares: its struct (the
 /// data, their resolved sites, strictness), the model type alias and its constructor, `lenient`,
@@ -8,7 +8,9 @@
 /// strict checks (names checked before a query, visits checked after it).
 macro_rules! assignment_effect {
     ($effect:ident, $model:ident, $handler_ty:ident, $handler:literal, $data_doc:literal) => {
-        #[doc = concat!("The `", $handler, "` effect: its data, resolved to the model's sites when installed.")]
+        #[doc = concat!(
+            "The `", $handler, "` effect: its data, resolved to the model's sites when installed."
+        )]
         #[derive(Clone, Debug)]
         pub struct $effect {
             data: $crate::effects::Assignment,

@@ -28,7 +28,7 @@ crate::effects::assignment_effect::assignment_effect!(
 pub struct ConditionHandler<'a, H> {
     data: &'a Assignment,
     sites: &'a Resolved,
-    /// Entry `i`'s visit flag is `log`'s `i` (a lenient effect's log is empty).
+    /// The query's flags of the entries: entry `i`'s is `log`'s `i`.
     log: VisitLog<'a>,
     next: H,
 }

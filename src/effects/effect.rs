@@ -66,8 +66,8 @@ pub trait Effect {
         Self: 'a;
 
     /// The handler for one run. `log` holds the query's flags for the effect's
-    /// [`visit_entries`](Self::visit_entries): a strict effect calls `log.mark(i)` when a site
-    /// visit uses its entry `i` (outside a query the log keeps nothing).
+    /// [`visit_entries`](Self::visit_entries): an effect that checks visits calls `log.mark(i)`
+    /// when a site visit uses its entry `i` (outside a query the log keeps nothing).
     fn handler<'a, R: Real, H: Handler<R> + 'a>(
         &'a self,
         next: H,
@@ -123,6 +123,15 @@ impl<M: ModelInfo, E: Effect> With<M, E> {
     }
 }
 
+impl<M: ModelInfo, E: Effect> With<M, E> {
+    /// The effect's part of a query's `log`: its entries' flags, after those of the effects
+    /// inside.
+    #[inline]
+    fn own_log<'a>(&self, log: VisitLog<'a>) -> VisitLog<'a> {
+        log.part(self.model.visit_slots(), self.effect.visit_entries())
+    }
+}
+
 impl<M, E> With<M, E> {
     /// The wrapped model.
     pub fn inner(&self) -> &M {
@@ -149,8 +158,7 @@ impl<M: ModelInfo, E: Effect> ModelInfo for With<M, E> {
     }
     fn end_query(&self, log: VisitLog<'_>) -> Result<()> {
         self.model.end_query(log)?;
-        self.effect
-            .end(self.graph(), log.from(self.model.visit_slots()))
+        self.effect.end(self.graph(), self.own_log(log))
     }
 }
 
@@ -162,7 +170,7 @@ impl<R: Real, M: Model<R>, E: Effect> Model<R> for With<M, E> {
     }
     #[inline]
     fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<M::Output> {
-        let own = log.from(self.model.visit_slots());
+        let own = self.own_log(log);
         let mut h = self.effect.handler::<R, &mut H>(handler, own);
         self.model.run_in(log, &mut h)
     }

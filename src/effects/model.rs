@@ -22,9 +22,10 @@ pub trait ModelInfo {
         Ok(())
     }
 
-    /// How many visit flags the strict effects wrapped around the model keep in a query (see
+    /// How many visit flags the effects wrapped around the model keep in a query (see
     /// [`Visits`](crate::effects::Visits)); an effect's flags follow those of the effects
-    /// inside it.
+    /// inside it. A combinator that forwards this must also forward
+    /// [`end_query`](Self::end_query) and [`Model::run_in`]: the three go together.
     fn visit_slots(&self) -> u32 {
         0
     }

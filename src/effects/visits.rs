@@ -1,11 +1,12 @@
 //! Which named sites a query visited, kept by the query rather than in the model value.
 //!
-//! A strict effect (`condition`, `intervene`, a counterfactual's evidence, the learner's
-//! parameters) names sites that every query must visit. The query owns a [`Visits`] log with
-//! one flag per entry of every strict effect around the model, and runs the model with
+//! A strict effect (`condition`, `intervene`, a counterfactual's evidence and intervention, the
+//! learner's parameters) names sites that every query must visit. The query owns a [`Visits`]
+//! log with one flag per entry of every such effect around the model (lenient ones too: they
+//! use theirs to catch an address visited twice), and runs the model with
 //! [`Model::run_in`](crate::effects::Model::run_in); each effect's handler gets its own part
-//! of the log (a [`VisitLog`]) and sets the flag of an entry a site visit used; after the query
-//! each effect reads its part. Effects own consecutive parts, numbered from the innermost
+//! of the log (a [`VisitLog`]) and marks the entry a site visit used; after the query each
+//! effect reads its part. Effects own consecutive parts, numbered from the innermost
 //! effect out ([`ModelInfo::visit_slots`](crate::effects::ModelInfo::visit_slots) counts those
 //! inside), so the model value holds no per-query state: one value can serve queries on many
 //! threads at once.
@@ -58,12 +59,12 @@ impl Visits {
     /// The whole log for the next execution, to run a model in.
     #[inline]
     pub fn next_run(&self) -> VisitLog<'_> {
-        let run = self.run.get() + 1;
-        self.run.set(run);
         VisitLog {
             flags: &self.flags,
-            run,
+            run: self.run.get(),
+            counter: Some(&self.run),
         }
+        .next_world()
     }
 
     /// The whole log, to read after the executions.
@@ -72,17 +73,20 @@ impl Visits {
         VisitLog {
             flags: &self.flags,
             run: self.run.get(),
+            counter: None,
         }
     }
 }
 
 /// A part of a query's [`Visits`] during one execution: the flags of one effect's entries (or
-/// of every effect around a model). Copy it freely; setting a flag is one compare and one
+/// of every effect around a model). Copy it freely; marking an entry is one compare and one
 /// store.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct VisitLog<'a> {
     flags: &'a [Cell<u64>],
     run: u64,
+    /// The query's execution counter (`None` outside a query, or once the executions are over).
+    counter: Option<&'a Cell<u64>>,
 }
 
 impl<'a> VisitLog<'a> {
@@ -90,15 +94,39 @@ impl<'a> VisitLog<'a> {
     /// query passes.
     #[inline]
     pub fn none() -> Self {
-        VisitLog { flags: &[], run: 0 }
+        VisitLog {
+            flags: &[],
+            run: 0,
+            counter: None,
+        }
     }
 
-    /// The part from flag `first` on: the log of the effect whose entries start there.
+    /// The `len` flags from flag `first` on: the log of the effect whose entries start there
+    /// (shorter, or empty, where the log ends).
     #[inline]
-    pub fn from(self, first: u32) -> Self {
+    pub fn part(self, first: u32, len: u32) -> Self {
+        let n = self.flags.len();
+        let start = (first as usize).min(n);
+        let end = start.saturating_add(len as usize).min(n);
         VisitLog {
-            flags: self.flags.get(first as usize..).unwrap_or(&[]),
-            run: self.run,
+            flags: &self.flags[start..end],
+            ..self
+        }
+    }
+
+    /// The same flags under a new execution number: a combinator that runs the model it wraps
+    /// twice in one execution (a counterfactual's factual and counterfactual worlds) takes one
+    /// for the second run, so that an entry used once in each world is not a repeat.
+    #[inline]
+    #[must_use]
+    pub fn next_world(self) -> Self {
+        match self.counter {
+            Some(c) => {
+                let run = c.get() + 1;
+                c.set(run);
+                VisitLog { run, ..self }
+            }
+            None => self,
         }
     }
 
@@ -140,10 +168,11 @@ impl Resolved {
     /// The entry of `data` naming the visit `addr`.
     #[inline]
     pub(crate) fn find(&self, data: &Assignment, addr: &Addr) -> Option<usize> {
-        for (i, ((k, _), site)) in data.iter().zip(self.sites.iter()).enumerate() {
-            let hit = match site {
+        for (i, (k, _)) in data.iter().enumerate() {
+            // An entry not resolved (an effect never bound to a model) matches by name.
+            let hit = match self.sites.get(i).copied().flatten() {
                 None => k.matches(addr),
-                Some(site) => std::ptr::eq(*site, addr.site) && k.index == addr.index,
+                Some(site) => std::ptr::eq(site, addr.site) && k.index == addr.index,
             };
             if hit {
                 return Some(i);
@@ -193,17 +222,23 @@ mod tests {
     fn each_part_sees_its_own_flags() {
         let v = Visits::new(70);
         let run = v.next_run();
-        let (inner, outer) = (run, run.from(40));
+        let (inner, outer) = (run.part(0, 40), run.part(40, 30));
         assert!(inner.mark(3) && outer.mark(2));
-        assert!(outer.mark(1_000)); // past the end: nothing
-        assert!(inner.visited(3) && inner.visited(42) && outer.visited(2));
-        assert!(!inner.visited(2) && !outer.visited(3) && !inner.visited(70));
-        assert_eq!(v.log().from(100).flags.len(), 0);
+        assert!(outer.mark(30) && inner.mark(40)); // past a part's end: nothing
+        assert!(inner.visited(3) && outer.visited(2) && run.visited(42));
+        assert!(!inner.visited(2) && !outer.visited(3) && !run.visited(70));
+        assert!(!run.visited(40) && !run.visited(40 + 30));
+        assert_eq!(v.log().part(100, 5).flags.len(), 0);
+        assert_eq!(v.log().part(68, 5).flags.len(), 2);
+        // A second use in one execution is reported; in a second world of it, or in the next
+        // execution, it is not.
+        assert!(!inner.mark(3));
+        let world = run.next_world();
+        assert!(world.mark(3) && !world.mark(3));
         assert!(VisitLog::none().mark(0) && VisitLog::none().mark(0));
         assert!(!VisitLog::none().visited(0));
-        // A second use in one execution is reported; in the next it is not.
-        assert!(!inner.mark(3));
         let next = v.next_run();
         assert!(next.mark(3) && !next.mark(3) && next.visited(42));
+        assert!(v.log().next_world().mark(50) && !v.log().mark(50));
     }
 }

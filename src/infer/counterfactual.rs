@@ -112,11 +112,12 @@ impl<M: ModelInfo> Counterfactual<M> {
     /// those of the model's own effects.
     #[inline]
     fn logs<'a>(&self, log: VisitLog<'a>) -> (VisitLog<'a>, VisitLog<'a>) {
-        let evidence = log.from(self.model.visit_slots());
-        (
-            evidence,
-            evidence.from(crate::cast::id32(self.evidence.len())),
-        )
+        let first = self.model.visit_slots();
+        let (ne, ni) = (
+            crate::cast::id32(self.evidence.len()),
+            crate::cast::id32(self.intervention.len()),
+        );
+        (log.part(first, ne), log.part(first + ne, ni))
     }
 }
 
@@ -215,7 +216,7 @@ impl<R: Real, M: Model<R>> Model<R> for Counterfactual<M> {
     }
 
     fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<M::Output> {
-        let (evidence, intervention) = self.logs(log);
+        let (evidence, _) = self.logs(log);
         let mut values: SmallVec<[(Addr, Value); 8]> = SmallVec::new();
         {
             // The factual world: scored, but hidden from the handlers outside.
@@ -230,6 +231,11 @@ impl<R: Real, M: Model<R>> Model<R> for Counterfactual<M> {
                 ConditionHandler::new(&self.evidence, &self.evidence_sites, evidence, abduct);
             self.model.run_in(log, &mut cond)?;
         }
+        // The counterfactual world runs the model again within this execution: under a new
+        // execution number, so that an effect inside the model using an entry once in each
+        // world is not taken for an address visited twice.
+        let log = log.next_world();
+        let (_, intervention) = self.logs(log);
         let predict = Predict {
             values: &values,
             next: &mut *handler,

@@ -37,8 +37,8 @@ impl Record {
     }
 }
 
-/// Runs `model` once in the query's visit flags `log` with the base runner `base`, appending what it records to `records` when
-/// `recording` (only the sites in `only`, if given).
+/// Runs `model` once in the query's visit flags `log` with the base runner `base`, appending
+/// what it records to `records` when `recording` (only the sites in `only`, if given).
 ///
 /// # Errors
 /// The run's errors, and [`Error::DuplicateAddress`] for an address recorded twice in it.

@@ -213,13 +213,10 @@ fn record_log_lik<M: Model<Var>>(
     which: usize,
     unvisited: Option<&mut Option<Error>>,
 ) -> Result<Var> {
-    // The record's own flags, kept only on the pass that checks them (once per record per fit;
-    // the model's own effects are not checked by the learner).
-    let visits = Visits::new(if unvisited.is_some() {
-        crate::cast::id32(record.len())
-    } else {
-        0
-    });
+    // The record's own flags (inline up to 32 entries): an address the record names visited
+    // twice on a path is an error at every step; that every entry is visited is checked on the
+    // record's first pass (`unvisited`). The model's own effects are not checked here.
+    let visits = Visits::new(crate::cast::id32(record.len()));
     let mut e = Enumerator::<Var>::new();
     let mut paths: SmallVec<[Var; 16]> = SmallVec::new();
     let mut zero_site = None;

@@ -327,7 +327,7 @@ impl<M: ModelInfo> ModelInfo for WithParams<M> {
     /// `p_uc[9,9]`) is an error: it would otherwise be silently ignored.
     fn end_query(&self, log: VisitLog<'_>) -> Result<()> {
         self.model.end_query(log)?;
-        let own = log.from(self.model.visit_slots());
+        let own = log.part(self.model.visit_slots(), crate::cast::id32(self.keys.len()));
         match (0..self.keys.len()).find(|&i| !own.visited(i)) {
             None => Ok(()),
             Some(i) => Err(not_visited(
@@ -349,7 +349,7 @@ impl<R: Real, M: Model<R>> Model<R> for WithParams<M> {
     fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<M::Output> {
         let mut h = ParamValuesHandler {
             keys: &self.keys,
-            log: log.from(self.model.visit_slots()),
+            log: log.part(self.model.visit_slots(), crate::cast::id32(self.keys.len())),
             next: handler,
         };
         self.model.run_in(log, &mut h)
