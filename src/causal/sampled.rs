@@ -190,19 +190,9 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
         rng: &mut SiteRng,
         mut run: impl FnMut(&mut SiteRng) -> Result<(RanOf<P>, f64)>,
     ) -> Result<Option<RanOf<P>>> {
-        // The common case first: a run without evidence (an interventional step) is accepted.
-        if let Some((ran, ll)) = survived(run(rng))? {
-            if ll == 0.0 {
-                return Ok(Some(ran));
-            }
-            if ll > 1e-12 {
-                return Err(self.density_error(ll));
-            }
-            if rng.random::<f64>() < ll.exp() {
-                return Ok(Some(ran));
-            }
-        }
-        for _ in 1..self.max_tries {
+        // `max_tries` ≥ 1 (`with_max_tries`); a run without evidence (an interventional step)
+        // is accepted at the first.
+        for _ in 0..self.max_tries {
             let Some((ran, ll)) = survived(run(rng))? else {
                 continue;
             };
