@@ -121,9 +121,7 @@ impl<M: ModelInfo, E: Effect> With<M, E> {
         effect.bind(model.graph());
         With { model, effect }
     }
-}
 
-impl<M: ModelInfo, E: Effect> With<M, E> {
     /// The effect's part of a query's `log`: its entries' flags, after those of the effects
     /// inside.
     #[inline]
