@@ -4,8 +4,9 @@
 
 /// The parts every assignment-driven effect (`Condition`, `Intervene`) shares: its struct (the
 /// data, their resolved sites, strictness), the model type alias and its constructor, `lenient`,
-/// `data`, and its [`Effect`](crate::effects::Effect) impl: the handler `$handler_ty` and the
-/// strict checks (names checked before a query, visits checked after it).
+/// `data`, its [`Effect`](crate::effects::Effect) impl (names checked before a query, visits
+/// checked after it), and its handler's struct `$handler_ty` (each file writes the handler's
+/// `Handler` impl).
 macro_rules! assignment_effect {
     ($effect:ident, $model:ident, $handler_ty:ident, $handler:literal, $data_doc:literal) => {
         #[doc = concat!(
@@ -76,6 +77,55 @@ macro_rules! assignment_effect {
                     return Ok(());
                 }
                 $crate::effects::visits::check_visited(&self.data, log, graph, $handler)
+            }
+        }
+
+        #[doc = concat!("The handler `", stringify!($model), "` installs.")]
+        pub struct $handler_ty<'a, H> {
+            data: &'a $crate::effects::Assignment,
+            sites: &'a $crate::effects::visits::Resolved,
+            /// The query's flags of the entries: entry `i`'s is `log`'s `i`.
+            log: $crate::effects::VisitLog<'a>,
+            next: H,
+        }
+
+        impl<'a, H> $handler_ty<'a, H> {
+            /// The handler for `data` (resolved to `sites`), marking its visits in `log`, in
+            /// front of `next`.
+            pub(crate) fn new(
+                data: &'a $crate::effects::Assignment,
+                sites: &'a $crate::effects::visits::Resolved,
+                log: $crate::effects::VisitLog<'a>,
+                next: H,
+            ) -> Self {
+                $handler_ty {
+                    data,
+                    sites,
+                    log,
+                    next,
+                }
+            }
+
+            /// The entry naming the unblocked visit `addr`, if any.
+            #[inline(always)]
+            fn entry(&self, blocked: bool, addr: &$crate::effects::Addr) -> Option<usize> {
+                if blocked || self.data.is_empty() {
+                    return None;
+                }
+                self.sites.find(self.data, addr)
+            }
+
+            /// Marks entry `i` used by the visit `addr`: [`DuplicateAddress`] when this
+            /// execution used it already.
+            ///
+            /// [`DuplicateAddress`]: $crate::error::Error::DuplicateAddress
+            #[inline(always)]
+            fn mark_used(&self, i: usize, addr: &$crate::effects::Addr) -> $crate::error::Result<()> {
+                if self.log.mark(i) {
+                    Ok(())
+                } else {
+                    Err($crate::effects::visits::visited_twice(addr))
+                }
             }
         }
 

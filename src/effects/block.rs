@@ -1,7 +1,7 @@
 //! `block`: hide sites from the handlers further out.
 
 use crate::dist::Distribution;
-use crate::effects::{Effect, Graph, Handler, Msg, VisitLog, With};
+use crate::effects::{Effect, Graph, Handler, ModelInfo, Msg, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -34,13 +34,10 @@ impl Hide {
 /// The effect is the [`Hide`] rule itself.
 pub type Blocked<M> = With<M, Hide>;
 
-impl<M> Blocked<M> {
+impl<M: ModelInfo> Blocked<M> {
     /// Wraps `model`.
     pub fn new(model: M, hide: Hide) -> Self {
-        With {
-            model,
-            effect: hide,
-        }
+        With::wrap(model, hide)
     }
 }
 

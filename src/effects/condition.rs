@@ -1,8 +1,7 @@
 //! `condition`: fix sites to observed values; their `log_prob` enters the weight.
 
 use crate::dist::Distribution;
-use crate::effects::visits::{Resolved, visited_twice};
-use crate::effects::{Assignment, Handler, Msg, ValueSource, VisitLog, With};
+use crate::effects::{Handler, Msg, ValueSource, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -24,46 +23,15 @@ crate::effects::assignment_effect::assignment_effect!(
     "The evidence."
 );
 
-/// The handler `Conditioned` installs.
-pub struct ConditionHandler<'a, H> {
-    data: &'a Assignment,
-    sites: &'a Resolved,
-    /// The query's flags of the entries: entry `i`'s is `log`'s `i`.
-    log: VisitLog<'a>,
-    next: H,
-}
-
-impl<'a, H> ConditionHandler<'a, H> {
-    /// Conditions on `data`, then passes messages to `next`.
-    pub(crate) fn new(
-        data: &'a Assignment,
-        sites: &'a Resolved,
-        log: VisitLog<'a>,
-        next: H,
-    ) -> Self {
-        ConditionHandler {
-            data,
-            sites,
-            log,
-            next,
-        }
-    }
-}
-
 impl<R: Real, H: Handler<R>> Handler<R> for ConditionHandler<'_, H> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        if !msg.blocked
-            && !self.data.is_empty()
-            && let Some(i) = self.sites.find(self.data, &msg.addr)
-        {
+        if let Some(i) = self.entry(msg.blocked, &msg.addr) {
             msg.set_value(
                 self.data.typed(i, "condition", &msg.addr)?,
                 ValueSource::Evidence,
             );
-            if !self.log.mark(i) {
-                return Err(visited_twice(&msg.addr));
-            }
+            self.mark_used(i, &msg.addr)?;
         }
         self.next.sample(msg)
     }

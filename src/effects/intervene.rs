@@ -1,8 +1,7 @@
 //! `intervene` (do): force sites to values, cut from their parents, adding nothing to the weight.
 
 use crate::dist::Distribution;
-use crate::effects::visits::{Resolved, visited_twice};
-use crate::effects::{Assignment, Handler, Msg, VisitLog, With};
+use crate::effects::{Handler, Msg, With};
 use crate::error::Result;
 use crate::real::Real;
 
@@ -24,48 +23,17 @@ crate::effects::assignment_effect::assignment_effect!(
     "The interventions."
 );
 
-/// The handler `Intervened` installs.
-pub struct InterveneHandler<'a, H> {
-    data: &'a Assignment,
-    sites: &'a Resolved,
-    /// The query's flags of the entries: entry `i`'s is `log`'s `i`.
-    log: VisitLog<'a>,
-    next: H,
-}
-
-impl<'a, H> InterveneHandler<'a, H> {
-    /// Intervenes with `data`, then passes messages to `next`.
-    pub(crate) fn new(
-        data: &'a Assignment,
-        sites: &'a Resolved,
-        log: VisitLog<'a>,
-        next: H,
-    ) -> Self {
-        InterveneHandler {
-            data,
-            sites,
-            log,
-            next,
-        }
-    }
-}
-
 impl<R: Real, H: Handler<R>> Handler<R> for InterveneHandler<'_, H> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        if !msg.blocked
-            && !self.data.is_empty()
-            && let Some(i) = self.sites.find(self.data, &msg.addr)
-        {
+        if let Some(i) = self.entry(msg.blocked, &msg.addr) {
             // Checked even when an inner intervention wins: a wrongly typed value is an error
             // wherever it sits in the stack.
             let v = self.data.typed(i, "intervene", &msg.addr)?;
             if msg.intervention.is_none() {
                 msg.intervention = Some(v);
             }
-            if !self.log.mark(i) {
-                return Err(visited_twice(&msg.addr));
-            }
+            self.mark_used(i, &msg.addr)?;
         }
         self.next.sample(msg)
     }

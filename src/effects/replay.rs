@@ -3,7 +3,9 @@
 use std::cell::Cell;
 
 use crate::dist::Distribution;
-use crate::effects::{Effect, EntryKind, Handler, Msg, Trace, ValueSource, VisitLog, With};
+use crate::effects::{
+    Effect, EntryKind, Handler, ModelInfo, Msg, Trace, ValueSource, VisitLog, With,
+};
 use crate::error::{Error, Result};
 use crate::real::Real;
 use crate::value::SiteValue;
@@ -21,13 +23,10 @@ pub struct Replay {
 /// A model whose latent sites take the values recorded in a trace.
 pub type Replayed<M> = With<M, Replay>;
 
-impl<M> Replayed<M> {
+impl<M: ModelInfo> Replayed<M> {
     /// Wraps `model`.
     pub fn new(model: M, trace: Trace) -> Self {
-        With {
-            model,
-            effect: Replay { trace },
-        }
+        With::wrap(model, Replay { trace })
     }
 }
 

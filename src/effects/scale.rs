@@ -1,7 +1,7 @@
 //! `scale`: multiply every site's log-prob by a factor (mini-batch rescaling, tempering).
 
 use crate::dist::Distribution;
-use crate::effects::{Effect, Graph, Handler, Msg, VisitLog, With};
+use crate::effects::{Effect, Graph, Handler, ModelInfo, Msg, VisitLog, With};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
@@ -16,13 +16,10 @@ pub struct Scale {
 /// A model whose sites' log-probs are multiplied by a factor.
 pub type Scaled<M> = With<M, Scale>;
 
-impl<M> Scaled<M> {
+impl<M: ModelInfo> Scaled<M> {
     /// Wraps `model`; the factor is checked (positive and finite) when a query starts.
     pub fn new(model: M, factor: f64) -> Self {
-        With {
-            model,
-            effect: Scale { factor },
-        }
+        With::wrap(model, Scale { factor })
     }
 }
 

@@ -3,7 +3,7 @@
 use rand::SeedableRng;
 
 use crate::dist::Distribution;
-use crate::effects::{Effect, Handler, Msg, ValueSource, VisitLog, With};
+use crate::effects::{Effect, Handler, ModelInfo, Msg, ValueSource, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
 use crate::rng::SiteRng;
@@ -19,13 +19,10 @@ pub struct Seed {
 /// A model whose latent sites are drawn from a generator re-seeded at every run.
 pub type Seeded<M> = With<M, Seed>;
 
-impl<M> Seeded<M> {
+impl<M: ModelInfo> Seeded<M> {
     /// Wraps `model`.
     pub fn new(model: M, seed: u64) -> Self {
-        With {
-            model,
-            effect: Seed { seed },
-        }
+        With::wrap(model, Seed { seed })
     }
 }
 

@@ -38,5 +38,5 @@ pub mod transform;
 pub use adam::{Adam, AdamConfig};
 pub use data::{Dataset, Grouped};
 pub use map::{Fit, MAX_STEPS, MapConfig, fit_map, fit_map_observed};
-pub use params::{FittedParam, ParamValuesHandler, Params, SupportKind, WithParams};
+pub use params::{FittedParam, ParamValues, ParamValuesHandler, Params, SupportKind, WithParams};
 pub use tape::Var;

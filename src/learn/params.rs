@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dist::{Distribution, Support};
 use crate::effects::visits::not_visited;
-use crate::effects::{AddrKey, Handler, Model, ModelInfo, Msg, SiteKind, VisitLog};
+use crate::effects::{AddrKey, Effect, Graph, Handler, ModelInfo, Msg, SiteKind, VisitLog, With};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
@@ -172,9 +172,11 @@ impl Params {
 /// A model whose parameter sites take fitted values: each is fixed (cut from its prior, adding
 /// nothing to the weight), so the model then runs under every handler like a model written
 /// with those numbers.
+pub type WithParams<M> = With<M, ParamValues>;
+
+/// The effect [`WithParams`] installs: the fitted values, by address, with their supports.
 #[derive(Clone, Debug)]
-pub struct WithParams<M> {
-    model: M,
+pub struct ParamValues {
     keys: Vec<(AddrKey, SupportKind, Vec<f64>)>,
 }
 
@@ -188,7 +190,7 @@ fn example_address(name: &str, arity: u8) -> String {
     }
 }
 
-impl<M: ModelInfo> WithParams<M> {
+impl<M: ModelInfo> With<M, ParamValues> {
     /// Plugs `params` into `model`.
     ///
     /// When a query runs, a parameter's support must be its site's, and a declared parameter
@@ -243,7 +245,7 @@ impl<M: ModelInfo> WithParams<M> {
             }
             keys.push((key, p.support, p.value.clone()));
         }
-        Ok(WithParams { model, keys })
+        Ok(With::wrap(model, ParamValues { keys }))
     }
 }
 
@@ -312,46 +314,34 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
     }
 }
 
-impl<M: ModelInfo> ModelInfo for WithParams<M> {
-    fn graph(&self) -> &'static crate::effects::Graph {
-        self.model.graph()
-    }
-    fn check_names(&self) -> Result<()> {
-        self.model.check_names()
+impl Effect for ParamValues {
+    type Handler<'a, R: Real, H: Handler<R> + 'a> = ParamValuesHandler<'a, H>;
+    #[inline]
+    fn handler<'a, R: Real, H: Handler<R> + 'a>(
+        &'a self,
+        next: H,
+        log: VisitLog<'a>,
+    ) -> ParamValuesHandler<'a, H> {
+        ParamValuesHandler {
+            keys: &self.keys,
+            log,
+            next,
+        }
     }
     #[inline]
-    fn visit_slots(&self) -> u32 {
-        self.model.visit_slots() + crate::cast::id32(self.keys.len())
+    fn visit_entries(&self) -> u32 {
+        crate::cast::id32(self.keys.len())
     }
     /// A parameter no run of the query used (an index past the model's loops, say
     /// `p_uc[9,9]`) is an error: it would otherwise be silently ignored.
-    fn end_query(&self, log: VisitLog<'_>) -> Result<()> {
-        self.model.end_query(log)?;
-        let own = log.part(self.model.visit_slots(), crate::cast::id32(self.keys.len()));
-        match (0..self.keys.len()).find(|&i| !own.visited(i)) {
+    fn end(&self, graph: &'static Graph, log: VisitLog<'_>) -> Result<()> {
+        match (0..self.keys.len()).find(|&i| !log.visited(i)) {
             None => Ok(()),
             Some(i) => Err(not_visited(
                 "with_params",
                 self.keys[i].0.to_string(),
-                self.graph(),
+                graph,
             )),
         }
-    }
-}
-
-impl<R: Real, M: Model<R>> Model<R> for WithParams<M> {
-    type Output = M::Output;
-    #[inline]
-    fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
-        self.run_in(VisitLog::none(), handler)
-    }
-    #[inline]
-    fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<M::Output> {
-        let mut h = ParamValuesHandler {
-            keys: &self.keys,
-            log: log.part(self.model.visit_slots(), crate::cast::id32(self.keys.len())),
-            next: handler,
-        };
-        self.model.run_in(log, &mut h)
     }
 }
