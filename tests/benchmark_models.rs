@@ -225,6 +225,66 @@ fn rocksample_mdp_bound_dominates_the_east_bound() {
 }
 
 #[test]
+fn bounds_that_do_not_fit_the_model_are_refused_before_the_search() {
+    use cardespot::Error;
+    use cardespot::planner::{
+        Budget, DefaultPolicyLowerBound, Despot, DespotConfig, ModeMdpPolicy, Pomcp, PomcpConfig,
+        TrivialLowerBound,
+    };
+    use cardespot::pomdp::ParticleBelief;
+    let small = RockSample::new(4, 4).unwrap();
+    let large = RockSample::new(5, 5).unwrap();
+    let cfg = DespotConfig {
+        budget: Budget::Trials(5),
+        ..DespotConfig::default()
+    };
+    let is_config =
+        |e: &Error, param: &str| matches!(e, Error::InvalidConfig { param: p, .. } if *p == param);
+    // An MDP bound solved at another discount: refused when the planner is built for the
+    // model, naming the bound and both discounts.
+    let mut other_discount = small.clone();
+    other_discount.discount = 0.9;
+    let ub = MdpUpperBound::new(&other_discount).unwrap();
+    let e = Despot::for_model(&small, cfg, TrivialLowerBound, ub.clone()).unwrap_err();
+    assert!(is_config(&e, "discount"), "{e}");
+    let text = e.to_string();
+    assert!(text.contains("MdpUpperBound") && text.contains("γ = 0.9") && text.contains("0.95"));
+    // Built without the model, the same bound is refused by the first search, before any
+    // trial.
+    let belief = ParticleBelief::from_weighted(small.initial_belief()).unwrap();
+    let mut despot = Despot::new(cfg, TrivialLowerBound, ub).unwrap();
+    let e = despot.search(&small, &belief, 0).unwrap_err();
+    assert!(is_config(&e, "discount"), "{e}");
+    assert!(despot.last_stats().is_none());
+    // An MDP solved for another model (another number of states), as a bound and as a
+    // rollout policy, in DESPOT and in POMCP.
+    let solution = std::sync::Arc::new(solve_mdp(&large, 1e-6, 100_000).unwrap());
+    let ub = MdpUpperBound::from_solution(solution.clone());
+    let e = Despot::for_model(&small, cfg, TrivialLowerBound, ub).unwrap_err();
+    assert!(is_config(&e, "MdpUpperBound"), "{e}");
+    let lb = DefaultPolicyLowerBound::new(ModeMdpPolicy::new(solution.clone()));
+    let e = Despot::for_model(&small, cfg, lb, MdpUpperBound::new(&small).unwrap()).unwrap_err();
+    assert!(is_config(&e, "ModeMdpPolicy"), "{e}");
+    let mut pomcp = Pomcp::with_rollout(
+        PomcpConfig {
+            budget: Budget::Trials(5),
+            ..PomcpConfig::default()
+        },
+        ModeMdpPolicy::new(solution),
+    )
+    .unwrap();
+    let e = pomcp.search(&small, &belief, 0).unwrap_err();
+    assert!(is_config(&e, "ModeMdpPolicy"), "{e}");
+    // Bounds that fit are accepted, and the planner so built plans.
+    let lb = DefaultPolicyLowerBound::new(ModeMdpPolicy::new(std::sync::Arc::new(
+        solve_mdp(&small, 1e-6, 100_000).unwrap(),
+    )));
+    let mut despot =
+        Despot::for_model(&small, cfg, lb, MdpUpperBound::new(&small).unwrap()).unwrap();
+    assert_eq!(despot.search(&small, &belief, 0).unwrap().trials, 5);
+}
+
+#[test]
 fn tag_mode_mdp_default_value_at_the_start_follows_the_cpp_tie_rule() {
     // At Tag's initial belief the 500 sampled states are nearly all distinct. Breaking the
     // mode's ties toward the lowest state index made the "mode" one corner (robot 0, opponent

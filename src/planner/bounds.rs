@@ -35,6 +35,45 @@ pub(crate) fn policy_seed(seed: u64) -> u64 {
     derive_seed(seed, crate::rng::keys::DESPOT_POLICY, 0)
 }
 
+/// What a search tells its bounds before it begins: the planner's settings and the model's
+/// discount. A bound checks in [`LowerBound::prepare`] / [`UpperBound::prepare`] that it fits
+/// them (a bound solved at another discount, or for another model, is refused there, before
+/// any node is evaluated) and may size its buffers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundSetup {
+    /// K, the number of scenarios (a node holds at most K particles).
+    pub scenarios: usize,
+    /// The search depth D.
+    pub depth: usize,
+    /// γ, the model's discount.
+    pub discount: f64,
+}
+
+/// Checks that `built_for`, the discount a bound named `bound` was computed at, is the
+/// search's `discount` (for a bound of one's own that depends on γ).
+///
+/// ```
+/// use cardespot::planner::check_bound_discount;
+/// assert!(check_bound_discount("my bound", 0.95, 0.95).is_ok());
+/// let e = check_bound_discount("my bound", 0.9, 0.95).unwrap_err();
+/// assert!(e.to_string().contains("γ = 0.9"));
+/// ```
+///
+/// # Errors
+/// [`Error::InvalidConfig`] (parameter `discount`) when they differ by more than 1e-12.
+pub fn check_bound_discount(bound: &'static str, built_for: f64, discount: f64) -> Result<()> {
+    if (built_for - discount).abs() > 1e-12 {
+        return Err(Error::InvalidConfig {
+            param: "discount",
+            reason: format!(
+                "the {bound} was computed for γ = {built_for} but the planner plans with the \
+                 model's γ = {discount}; build it from the model the planner plans with"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// What a bound knows about the node it evaluates.
 #[derive(Debug, Clone, Copy)]
 pub struct BoundCtx<'a> {
@@ -195,6 +234,18 @@ pub(crate) fn legal_or_redraw<P: Pomdp>(
 
 /// A lower bound on the value of a node, with its default action.
 pub trait LowerBound<P: Pomdp> {
+    /// Checks that the bound fits `model` and the search's `setup`, before the search's first
+    /// node: a planner calls it at the start of every search (and
+    /// [`Despot::for_model`](crate::planner::Despot::for_model) at construction). The default
+    /// accepts everything.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] naming what does not fit.
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> Result<()> {
+        let _ = (model, setup);
+        Ok(())
+    }
+
     /// The weighted lower bound Σ w·V over the particles, and the action achieving it.
     ///
     /// # Errors
@@ -210,6 +261,15 @@ pub trait LowerBound<P: Pomdp> {
 
 /// An upper bound on the value of a node.
 pub trait UpperBound<P: Pomdp> {
+    /// As [`LowerBound::prepare`].
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] naming what does not fit (an MDP solved at another discount).
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> Result<()> {
+        let _ = (model, setup);
+        Ok(())
+    }
+
     /// The weighted upper bound Σ w·V over the particles.
     ///
     /// # Errors
@@ -310,21 +370,33 @@ impl MdpUpperBound {
     }
 }
 
-fn check_discount(solution: &MdpSolution, ctx: &BoundCtx<'_>) -> Result<()> {
-    if (solution.discount - ctx.discount).abs() > 1e-12 {
+/// [`Error::InvalidConfig`] unless `solution` is an MDP solution of `model` (as many states)
+/// at `discount`.
+fn check_solution<P: FinitePomdp>(
+    what: &'static str,
+    solution: &MdpSolution,
+    model: &P,
+    discount: f64,
+) -> Result<()> {
+    if solution.values.len() != model.num_states() {
         return Err(Error::InvalidConfig {
-            param: "discount",
+            param: what,
             reason: format!(
-                "the MDP bound was solved for γ = {} but the planner uses γ = {}; build it with \
-                 the planner's discount",
-                solution.discount, ctx.discount
+                "the MDP solution has {} states but the model has {}: solve the MDP of the \
+                 model the planner plans with",
+                solution.values.len(),
+                model.num_states()
             ),
         });
     }
-    Ok(())
+    check_bound_discount(what, solution.discount, discount)
 }
 
 impl<P: FinitePomdp> UpperBound<P> for MdpUpperBound {
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> Result<()> {
+        check_solution("MdpUpperBound", &self.solution, model, setup.discount)
+    }
+
     fn value(
         &mut self,
         model: &P,
@@ -332,7 +404,9 @@ impl<P: FinitePomdp> UpperBound<P> for MdpUpperBound {
         _ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<f64> {
-        check_discount(&self.solution, ctx)?;
+        // Kept in every call (two comparisons): a planner of the user's own may skip
+        // `prepare`, and the table is indexed by state.
+        check_solution("MdpUpperBound", &self.solution, model, ctx.discount)?;
         let v = &self.solution.values;
         let mut sum = 0.0;
         for s in states {
@@ -344,6 +418,17 @@ impl<P: FinitePomdp> UpperBound<P> for MdpUpperBound {
 
 /// A policy for default-policy rollouts: one action for all the particles of a node.
 pub trait RolloutPolicy<P: Pomdp> {
+    /// Checks that the policy fits `model` before a search (called through
+    /// [`DefaultPolicyLowerBound`]'s [`LowerBound::prepare`], and by POMCP at the start of a
+    /// search). The default accepts everything.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] naming what does not fit.
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> Result<()> {
+        let _ = (model, setup);
+        Ok(())
+    }
+
     /// The action for the particles `states` at `depth`, reached by `last_action` (`None` at
     /// the root of a search); `rng` gives a stream reserved for the policy's own choices at
     /// this node.
@@ -438,15 +523,10 @@ impl ModeMdpPolicy {
     }
 }
 
-impl<P: FinitePomdp> RolloutPolicy<P> for ModeMdpPolicy {
-    fn action(
-        &mut self,
-        model: &P,
-        states: &[P::State],
-        _depth: usize,
-        _last_action: Option<usize>,
-        _rng: &mut LazyRng<'_>,
-    ) -> Result<usize> {
+impl ModeMdpPolicy {
+    /// [`Error::InvalidConfig`] unless the solution has a state for each of `model`'s (its
+    /// discount does not matter: any policy's return is a lower bound).
+    fn check_states<P: FinitePomdp>(&self, model: &P) -> Result<()> {
         if self.counts.len() != model.num_states() {
             return Err(Error::InvalidConfig {
                 param: "ModeMdpPolicy",
@@ -458,6 +538,25 @@ impl<P: FinitePomdp> RolloutPolicy<P> for ModeMdpPolicy {
                 ),
             });
         }
+        Ok(())
+    }
+}
+
+impl<P: FinitePomdp> RolloutPolicy<P> for ModeMdpPolicy {
+    fn prepare(&mut self, model: &P, _setup: &BoundSetup) -> Result<()> {
+        self.check_states(model)
+    }
+
+    fn action(
+        &mut self,
+        model: &P,
+        states: &[P::State],
+        _depth: usize,
+        _last_action: Option<usize>,
+        _rng: &mut LazyRng<'_>,
+    ) -> Result<usize> {
+        // Kept in every call (one comparison): the tables below are indexed by state.
+        self.check_states(model)?;
         if states.len() == 1 {
             return Ok(self.solution.policy[model.index_of(&states[0])?] as usize);
         }
@@ -548,6 +647,18 @@ where
     P: Pomdp,
     Pol: RolloutPolicy<P>,
 {
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> Result<()> {
+        self.policy.prepare(model, setup)?;
+        // A rollout holds at most K particles per level.
+        for v in [&mut self.cur_states, &mut self.next_states] {
+            v.reserve(setup.scenarios.saturating_sub(v.len()));
+        }
+        for v in [&mut self.cur_ids, &mut self.next_ids] {
+            v.reserve(setup.scenarios.saturating_sub(v.len()));
+        }
+        Ok(())
+    }
+
     fn value(
         &mut self,
         model: &P,

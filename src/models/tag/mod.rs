@@ -77,7 +77,9 @@ pub use floor::{Floor, MAX_CELLS};
 pub use laser::{LASER_TAG_MAP, LaserTag, LaserTagBounds, LaserTagLowerBound, ShrPolicy};
 
 use crate::error::{Error, Result};
-use crate::planner::{BoundCtx, DefaultPolicyLowerBound, ModeMdpPolicy, UpperBound};
+use crate::planner::{
+    BoundCtx, BoundSetup, DefaultPolicyLowerBound, ModeMdpPolicy, UpperBound, check_bound_discount,
+};
 use crate::pomdp::{
     FinitePomdp, MdpSolution, Pomdp, Step, Transition, ValuedAction, check_action, solve_mdp,
 };
@@ -297,23 +299,10 @@ impl OnFloor for LaserTag {
     }
 }
 
-impl<P: FinitePomdp<State = TagState> + OnFloor> UpperBound<P> for TagShortestPathBound {
-    fn value(
-        &mut self,
-        model: &P,
-        states: &[TagState],
-        _ids: &[u32],
-        ctx: &BoundCtx<'_>,
-    ) -> Result<f64> {
-        if (self.discount - ctx.discount).abs() > 1e-12 {
-            return Err(Error::InvalidConfig {
-                param: "discount",
-                reason: format!(
-                    "the shortest-path bound was built for γ = {} but the planner uses γ = {}",
-                    self.discount, ctx.discount
-                ),
-            });
-        }
+impl TagShortestPathBound {
+    /// [`Error::InvalidConfig`] unless the bound was built at `discount` for `model`'s floor.
+    fn check<P: OnFloor>(&self, model: &P, discount: f64) -> Result<()> {
+        check_bound_discount("shortest-path bound", self.discount, discount)?;
         if self.floor != model.floor().fingerprint() {
             return Err(Error::InvalidConfig {
                 param: "TagShortestPathBound",
@@ -322,6 +311,24 @@ impl<P: FinitePomdp<State = TagState> + OnFloor> UpperBound<P> for TagShortestPa
                     .into(),
             });
         }
+        Ok(())
+    }
+}
+
+impl<P: FinitePomdp<State = TagState> + OnFloor> UpperBound<P> for TagShortestPathBound {
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> Result<()> {
+        self.check(model, setup.discount)
+    }
+
+    fn value(
+        &mut self,
+        model: &P,
+        states: &[TagState],
+        _ids: &[u32],
+        ctx: &BoundCtx<'_>,
+    ) -> Result<f64> {
+        // Kept in every call: a planner of the user's own may skip `prepare`.
+        self.check(model, ctx.discount)?;
         Ok(ctx.weight
             * states
                 .iter()

@@ -150,15 +150,30 @@ where
         })
     }
 
-    /// [`new`](Self::new) with the model's type given by a value, so that no type annotation
-    /// is needed where the planner is built apart from its first search:
-    /// `Despot::for_model(&model, config, lower, upper)`.
+    /// [`new`](Self::new) for `model`: the configuration and both bounds are checked against
+    /// it at once (its discount, its actions, the memory limit and each bound's
+    /// [`prepare`](LowerBound::prepare): an MDP bound solved at another discount is refused
+    /// here), rather than at the first search. No type annotation is needed either.
+    ///
+    /// ```
+    /// use cardespot::models::tiger::Tiger;
+    /// use cardespot::planner::{Despot, DespotConfig, MdpUpperBound, TrivialLowerBound};
+    ///
+    /// let tiger = Tiger::default();
+    /// let other = Tiger { discount: 0.5, ..Tiger::default() };
+    /// let upper = MdpUpperBound::new(&other)?;
+    /// let refused = Despot::for_model(&tiger, DespotConfig::default(), TrivialLowerBound, upper);
+    /// assert!(refused.is_err());
+    /// # Ok::<(), cardespot::Error>(())
+    /// ```
     ///
     /// # Errors
-    /// As [`new`](Self::new).
+    /// As [`new`](Self::new), and [`Error::InvalidConfig`](crate::Error::InvalidConfig) for a
+    /// model or bound that does not fit.
     pub fn for_model(model: &P, config: DespotConfig, lower: L, upper: U) -> Result<Self> {
-        let _ = model;
-        Self::new(config, lower, upper)
+        let mut planner = Self::new(config, lower, upper)?;
+        planner.prepare(model)?;
+        Ok(planner)
     }
 
     /// The configuration.

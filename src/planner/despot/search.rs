@@ -7,7 +7,7 @@ use std::time::Instant;
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::planner::bounds::{BoundCtx, LowerBound, UpperBound};
+use crate::planner::bounds::{BoundCtx, BoundSetup, LowerBound, UpperBound};
 use crate::planner::config::{Budget, CrossedBounds};
 use crate::planner::despot::tree::{BeliefId, Tree};
 use crate::planner::despot::{Despot, SearchStats};
@@ -30,6 +30,45 @@ where
     L: LowerBound<P>,
     U: UpperBound<P>,
 {
+    /// Checks `model` and the bounds against the configuration before a search (the model's
+    /// discount in (0, 1), at least one action, the memory limit, each bound's
+    /// [`prepare`](LowerBound::prepare)), and tabulates γ^d for the model's discount.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] naming what does not fit.
+    pub(super) fn prepare(&mut self, model: &P) -> Result<()> {
+        let discount = model.discount();
+        if !(discount > 0.0 && discount < 1.0) {
+            return Err(Error::InvalidConfig {
+                param: "discount",
+                reason: format!(
+                    "the model's discount γ must lie strictly between 0 and 1, got {discount}"
+                ),
+            });
+        }
+        if model.num_actions() == 0 {
+            return Err(Error::InvalidConfig {
+                param: "num_actions",
+                reason: "the model has no actions to plan over".into(),
+            });
+        }
+        self.config.check_memory(std::mem::size_of::<P::State>())?;
+        let setup = BoundSetup {
+            scenarios: self.config.scenarios,
+            depth: self.config.depth,
+            discount,
+        };
+        self.lower.prepare(model, &setup)?;
+        self.upper.prepare(model, &setup)?;
+        if discount.to_bits() != self.discount.to_bits() {
+            self.discount = discount;
+            self.discounts = (0..=self.config.depth)
+                .map(|d| discount.powi(crate::cast::exponent(d)))
+                .collect();
+        }
+        Ok(())
+    }
+
     /// Searches from `belief` with all randomness fixed by `seed`, and returns the statistics
     /// (the chosen action is `stats.action`).
     ///
@@ -47,28 +86,7 @@ where
     ) -> Result<SearchStats> {
         let t0 = Instant::now();
         let k = self.config.scenarios;
-        let discount = model.discount();
-        if !(discount > 0.0 && discount < 1.0) {
-            return Err(Error::InvalidConfig {
-                param: "discount",
-                reason: format!(
-                    "the model's discount γ must lie strictly between 0 and 1, got {discount}"
-                ),
-            });
-        }
-        if model.num_actions() == 0 {
-            return Err(Error::InvalidConfig {
-                param: "num_actions",
-                reason: "the model has no actions to plan over".into(),
-            });
-        }
-        self.config.check_memory(std::mem::size_of::<P::State>())?;
-        if discount.to_bits() != self.discount.to_bits() {
-            self.discount = discount;
-            self.discounts = (0..=self.config.depth)
-                .map(|d| discount.powi(crate::cast::exponent(d)))
-                .collect();
-        }
+        self.prepare(model)?;
         self.seed = seed;
         self.policy_seed = crate::planner::bounds::policy_seed(seed);
         self.deadline = match self.config.budget {

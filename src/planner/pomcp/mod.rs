@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::planner::bounds::{LazyRng, ModelPolicy, RolloutPolicy};
+use crate::planner::bounds::{BoundSetup, LazyRng, ModelPolicy, RolloutPolicy};
 use crate::planner::step::checked_step;
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp, check_action, legal_actions_into};
 use crate::rng::{SiteRng, stream};
@@ -237,6 +237,13 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
                 reason: "the model has no actions to plan over".into(),
             });
         }
+        // Rollouts run one particle each.
+        let setup = BoundSetup {
+            scenarios: 1,
+            depth: self.config.depth,
+            discount,
+        };
+        self.rollout.prepare(model, &setup)?;
         let c = match self.config.exploration {
             Exploration::Fixed(c) => c,
             Exploration::FromRewardRange => {
