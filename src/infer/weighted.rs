@@ -224,6 +224,28 @@ impl ExpCache {
     }
 }
 
+/// (Σ xᵢ, Σ xᵢ²), each summed in four interleaved partial sums.
+fn sum_and_sum_of_squares(xs: &[f64]) -> (f64, f64) {
+    let mut s = [0.0; 4];
+    let mut s2 = [0.0; 4];
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            s[k] += c[k];
+            s2[k] += c[k] * c[k];
+        }
+    }
+    for (k, x) in rest.iter().enumerate() {
+        s[k] += x;
+        s2[k] += x * x;
+    }
+    (
+        (s[0] + s[1]) + (s[2] + s[3]),
+        (s2[0] + s2[1]) + (s2[2] + s2[3]),
+    )
+}
+
 /// Counts, per evidence site, the executions it ruled out: when none survives, the query's
 /// [`Error::ZeroEvidence`] names the site that ruled out most.
 #[derive(Default)]
@@ -262,20 +284,15 @@ impl<O> Weighted<O> {
             .copied()
             .fold(f64::NEG_INFINITY, f64::max);
         let mut exp = ExpCache::new();
-        let mut s = 0.0;
-        let mut weights: Vec<f64> = log_weights
-            .iter()
-            .map(|&l| {
-                let w = exp.exp(l - m);
-                s += w;
-                w
-            })
-            .collect();
-        let mut sum_sq = 0.0;
+        let mut weights: Vec<f64> = log_weights.iter().map(|&l| exp.exp(l - m)).collect();
+        // Σw and Σw² in four interleaved partial sums: one long chain of additions would wait
+        // on each addition in turn.
+        let (s, s2) = sum_and_sum_of_squares(&weights);
+        let inv = 1.0 / s;
         for w in &mut weights {
-            *w /= s;
-            sum_sq += *w * *w;
+            *w *= inv;
         }
+        let sum_sq = s2 * inv * inv;
         Weighted {
             graph,
             outputs,
