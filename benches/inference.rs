@@ -1,5 +1,6 @@
 //! Inference on the GridWorld step at (0,2): one exact query, one 5,000-particle importance
-//! query, and the memoisation sweep the paper does before planning (every cell × every action
+//! query (and one of a model of four bare draws, the cost of a site apart from a model's own
+//! code), and the memoisation sweep the paper does before planning (every cell × every action
 //! × both semantics, 5,000 particles each); and one trace of a model with 100,000 indexed sites
 //! (the duplicate-address check is linear in the sites of a run).
 //!
@@ -14,6 +15,16 @@ use cardespot::prelude::*;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 const PARTICLES: usize = 5_000;
+
+/// Four draws, no loop: the cost of a site under the sampler, apart from any model's own code.
+#[model]
+fn four_draws(d: &Categorical<usize>) -> usize {
+    let a = sample!(d);
+    let b = sample!(d);
+    let c = sample!(d);
+    let e = sample!(d);
+    a + b + c + e
+}
 
 /// `n` indexed coin flips: one run records `n` sites.
 #[model]
@@ -78,6 +89,11 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("importance_5000_see_up", |b| {
         b.iter(|| black_box(importance_with(&seeing, opts(7)).unwrap().distribution()));
+    });
+    let d = Categorical::<usize>::new(&[0.9, 0.1]).unwrap();
+    let four = four_draws(&d);
+    g.bench_function("importance_5000_four_draws", |b| {
+        b.iter(|| black_box(importance_with(&four, opts(7)).unwrap().len()));
     });
     let only_delta = ImportanceOptions {
         record: Record::Only(vec!["delta".into()]),

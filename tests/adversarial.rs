@@ -202,6 +202,57 @@ fn an_endless_loop_of_sites_stops_with_an_error() {
     assert!((p0 - 0.5).abs() < 4.0 * (0.25f64 / 2000.0).sqrt(), "{p0}");
 }
 
+/// Three sites, no loop.
+#[model]
+fn three_flips() -> usize {
+    let a = sample!(Bernoulli::new(0.5)?);
+    let b = sample!(Bernoulli::new(0.5)?);
+    let c = sample!(Bernoulli::new(0.5)?);
+    usize::from(a) + usize::from(b) + usize::from(c)
+}
+
+#[test]
+fn the_site_limit_holds_for_models_without_loops_too() {
+    // Sites outside loops are counted during the run and checked once it ends (only indexed
+    // sites, those of loops, are checked as they are visited): the same error either way.
+    let too_many = |e: &Error| matches!(e, Error::TooManySites { limit: 2 });
+    let opts = ImportanceOptions {
+        particles: 5,
+        max_sites: 2,
+        ..ImportanceOptions::default()
+    };
+    let e = importance_with(&three_flips(), opts.clone()).unwrap_err();
+    assert!(too_many(&e), "{e:?}");
+    let e = enumerate_with(
+        &three_flips(),
+        EnumerateOptions {
+            max_sites: 2,
+            ..EnumerateOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(too_many(&e), "{e:?}");
+    // At the limit it runs: E[heads] = 3/2 exactly.
+    let q = enumerate_with(
+        &three_flips(),
+        EnumerateOptions {
+            max_sites: 3,
+            ..EnumerateOptions::default()
+        },
+    )
+    .unwrap();
+    assert!((q.expectation(|h| *h as f64) - 1.5).abs() < 1e-12);
+    let q = importance_with(
+        &three_flips(),
+        ImportanceOptions {
+            max_sites: 3,
+            ..opts
+        },
+    )
+    .unwrap();
+    assert_eq!(q.len(), 5);
+}
+
 #[model]
 fn coins(n: usize) -> usize {
     let mut heads = 0;

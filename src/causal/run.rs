@@ -15,7 +15,7 @@ use smallvec::SmallVec;
 use crate::causal::problem::{CausalStep, Sites};
 use crate::dist::Distribution;
 use crate::effects::DEFAULT_MAX_SITES;
-use crate::effects::base::{count_site, score_given};
+use crate::effects::base::{count_site, score_given, sites_within};
 use crate::effects::{
     Addr, BlockHandler, Graph, Handler, Hide, Model, ModelInfo, Msg, SiteInfo, ValueSource,
 };
@@ -353,7 +353,7 @@ impl<A, Z, G: rand::Rng> StepSampler<'_, A, Z, G> {
     /// Scores evidence, or draws a value unless one is set.
     #[inline(always)]
     fn draw<D: Distribution<f64>>(&mut self, msg: &mut Msg<'_, D, f64>) -> Result<()> {
-        count_site(&mut self.sites, DEFAULT_MAX_SITES)?;
+        count_site(&mut self.sites, DEFAULT_MAX_SITES, msg.addr.site)?;
         if msg.is_observed() && msg.value.is_some() {
             // The base runners' scoring: zero probability prunes, +∞ or NaN is an error.
             let mut zero_site = None;
@@ -499,6 +499,7 @@ pub(crate) fn sample_step<P: CausalStep, G: rand::Rng>(
         sites: 0,
     };
     let next = model.run(&mut h)?;
+    sites_within(h.sites, DEFAULT_MAX_SITES)?;
     Ok((finish(problem, s, next, &h.cap)?, h.ll))
 }
 
@@ -529,6 +530,7 @@ pub(crate) fn sample_twin<P: CausalStep, G: rand::Rng>(
             next: &mut base,
         };
         model.run(&mut abduct)?;
+        sites_within(base.sites, DEFAULT_MAX_SITES)?;
         base.cap.check_visits()?;
         (base.cap.ll_action, base.ll)
     };
@@ -543,6 +545,7 @@ pub(crate) fn sample_twin<P: CausalStep, G: rand::Rng>(
         next: &mut base,
     };
     let next = model.run(&mut predict)?;
+    sites_within(base.sites, DEFAULT_MAX_SITES)?;
     let ll = ll_factual + base.ll;
     let mut ran = finish(problem, s, next, &base.cap)?;
     ran.ll_action = ll_intent;

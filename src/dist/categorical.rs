@@ -36,6 +36,9 @@ pub struct Categorical<T: Category = usize, R: Real = f64> {
     /// The last index with nonzero probability: the fallback when rounding leaves the
     /// cumulative scan short of the uniform draw.
     last_nonzero: usize,
+    /// The value of `last_nonzero`: what a draw returns should `from_index` fail (the
+    /// constructors checked that it never does), so that drawing has no panic path.
+    last_value: T,
     /// ln `probs[i]`, filled by the first [`Distribution::log_prob`] when `R` is a plain number
     /// ([`Real::PLAIN`]): a categorical built once and scored many times (evidence in a query
     /// of thousands of particles) takes one logarithm per category, not one per score.
@@ -166,7 +169,7 @@ impl<T: Category> Categorical<T, f64> {
         // Dividing by the largest weight first keeps the sum finite (it is in [1, len]).
         let sum: f64 = weights.iter().map(|w| w / max).sum();
         let probs = weights.iter().map(|w| w / max / sum).collect();
-        Ok(Self::from_checked(probs))
+        Self::from_checked(probs)
     }
 
     /// A categorical distribution with probabilities `softmax(logits)`.
@@ -208,7 +211,7 @@ impl<T: Category> Categorical<T, f64> {
         // exp(x - max) is in [0, 1] and is 1 at the maximum, so the sum is in [1, len].
         let sum: f64 = logits.iter().map(|x| (x - max).exp()).sum();
         let probs = logits.iter().map(|x| (x - max).exp() / sum).collect();
-        Ok(Self::from_checked(probs))
+        Self::from_checked(probs)
     }
 }
 
@@ -240,18 +243,33 @@ impl<T: Category, R: Real> Categorical<T, R> {
                 *p = *p / total;
             }
         }
-        Ok(Self::from_checked(probs))
+        Self::from_checked(probs)
     }
 
     /// Wraps probabilities already known to be valid.
-    fn from_checked(probs: SmallVec<[R; 8]>) -> Self {
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) should `T::from_index`
+    /// refuse an index it accepted in the checks (an inconsistent [`Category`] impl).
+    fn from_checked(probs: SmallVec<[R; 8]>) -> Result<Self> {
         let last_nonzero = probs.iter().rposition(|p| p.to_f64() > 0.0).unwrap_or(0);
-        Categorical {
+        let Some(last_value) = T::from_index(last_nonzero) else {
+            return Err(invalid(
+                NAME,
+                "probs",
+                format!(
+                    "`{}::from_index({last_nonzero})` returned None after accepting it",
+                    T::TYPE_NAME
+                ),
+            ));
+        };
+        Ok(Categorical {
             probs,
             last_nonzero,
+            last_value,
             log_probs: OnceLock::new(),
             _values: PhantomData,
-        }
+        })
     }
 
     /// The probabilities, in index order.
@@ -286,8 +304,7 @@ impl<T: Category, R: Real> Distribution<R> for Categorical<T, R> {
             }
         }
         // The constructors checked that `from_index` accepts every index below `len`.
-        T::from_index(index)
-            .unwrap_or_else(|| panic!("`{}::from_index({index})` returned None", T::TYPE_NAME))
+        T::from_index(index).unwrap_or(self.last_value)
     }
 
     #[inline]

@@ -27,7 +27,8 @@ pub struct Sampler<G, R: Real = f64> {
     /// The evidence site that ruled the last execution out, if any.
     pub(crate) zero_site: Option<&'static SiteInfo>,
     /// The most sites one execution may visit ([`DEFAULT_MAX_SITES`] unless set): past it the
-    /// execution stops with [`Error::TooManySites`] rather than running on.
+    /// execution stops with [`Error::TooManySites`] rather than running on (at the first
+    /// indexed site past it, or at the end: [`check_sites`](Self::check_sites)).
     pub(crate) max_sites: usize,
     sites: usize,
 }
@@ -36,12 +37,32 @@ pub struct Sampler<G, R: Real = f64> {
 /// a guard against a loop of sites that never ends.
 pub const DEFAULT_MAX_SITES: usize = 1_000_000;
 
-/// Counts one site visit of the current execution against `max`:
-/// [`Error::TooManySites`] past it. Every base runner calls it first.
+/// Counts one visit of `site` in the current execution against `max`: [`Error::TooManySites`]
+/// past it when the site is indexed. Every base runner calls it first.
+///
+/// Only an indexed site can be visited without bound: a site in a loop must carry an index
+/// (`#[model]` requires it), and every other site is visited at most once per execution of the
+/// model's body. So the limit, which guards against a loop of sites that never ends, is checked
+/// at indexed sites as they are visited, and for the rest once the execution is over
+/// ([`sites_within`]). A check at every site would cost a return path per site, and with it
+/// values that now stay in registers (a third of the time of a run of four sites).
 #[inline(always)]
-pub(crate) fn count_site(sites: &mut usize, max: usize) -> Result<()> {
+pub(crate) fn count_site(sites: &mut usize, max: usize, site: &SiteInfo) -> Result<()> {
     *sites += 1;
-    if *sites > max {
+    if site.indexed && *sites > max {
+        return Err(too_many_sites(max));
+    }
+    Ok(())
+}
+
+/// After an execution that visited `sites` sites: [`Error::TooManySites`] when they were more
+/// than `max` (the rest of the check [`count_site`] leaves to the end of the execution).
+///
+/// # Errors
+/// As said.
+#[inline(always)]
+pub(crate) fn sites_within(sites: usize, max: usize) -> Result<()> {
+    if sites > max {
         return Err(too_many_sites(max));
     }
     Ok(())
@@ -89,6 +110,18 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
         self
     }
 
+    /// Checks, after an execution, that it visited at most the limit of sites
+    /// ([`with_max_sites`](Self::with_max_sites)): during the execution only indexed sites
+    /// (those in loops) are checked, since no other site is visited twice. The queries call it
+    /// after each execution; a loop of one's own over `model.run(&mut sampler)` should too.
+    ///
+    /// # Errors
+    /// [`Error::TooManySites`].
+    #[inline]
+    pub fn check_sites(&self) -> Result<()> {
+        sites_within(self.sites, self.max_sites)
+    }
+
     /// Resets the weights for a new execution.
     #[inline]
     pub fn reset(&mut self) {
@@ -102,7 +135,7 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
 impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        count_site(&mut self.sites, self.max_sites)?;
+        count_site(&mut self.sites, self.max_sites, msg.addr.site)?;
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());
@@ -261,6 +294,15 @@ impl<R: Real> Enumerator<R> {
         self
     }
 
+    /// As [`Sampler::check_sites`].
+    ///
+    /// # Errors
+    /// [`Error::TooManySites`].
+    #[inline]
+    pub fn check_sites(&self) -> Result<()> {
+        sites_within(self.sites, self.max_sites)
+    }
+
     /// Prepares the next execution of the current path.
     #[inline]
     pub fn reset(&mut self) {
@@ -287,7 +329,7 @@ impl<R: Real> Enumerator<R> {
 impl<R: Real> Handler<R> for Enumerator<R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        count_site(&mut self.sites, self.max_sites)?;
+        count_site(&mut self.sites, self.max_sites, msg.addr.site)?;
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());

@@ -91,6 +91,7 @@ pub fn enumerate_with<M: Model<f64>>(
         );
         match survived(result)? {
             Some(out) => {
+                e.check_sites()?;
                 if e.log_joint > f64::NEG_INFINITY {
                     check_memory(
                         "exact enumeration",

@@ -157,6 +157,7 @@ pub fn importance_with<M: Model<f64>>(
         );
         match survived(result)? {
             Some(out) => {
+                sampler.check_sites()?;
                 outputs.push(out);
                 log_w.push(sampler.log_likelihood);
                 if recording {

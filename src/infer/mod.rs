@@ -42,6 +42,7 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
             site: sampler.zero_site.map_or("(none)", |s| s.name).to_string(),
         });
     };
+    sampler.check_sites()?;
     query.end()?;
     Ok((out, trace))
 }

@@ -232,7 +232,10 @@ fn record_log_lik<M: Model<Var>>(
             model.run(&mut h)
         };
         match survived(result)? {
-            Some(_) => paths.push(e.log_joint),
+            Some(_) => {
+                e.check_sites()?;
+                paths.push(e.log_joint);
+            }
             None => zero_site = zero_site.or(e.zero_site),
         }
     }
