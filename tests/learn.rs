@@ -454,6 +454,68 @@ fn branch_param<R: Real>() -> bool {
 }
 
 #[test]
+fn the_model_s_own_effects_hold_while_it_learns() {
+    use cardespot::Error;
+    let cfg = MapConfig {
+        adam: AdamConfig {
+            lr: 0.05,
+            ..AdamConfig::default()
+        },
+        steps: 2_000,
+        ..MapConfig::default()
+    };
+    // Under the model's own do(g = false), `out` ~ Bernoulli(q) on every record: with a flat
+    // prior the MAP is the share of trues, 3 / 10.
+    let mut d = Dataset::new(&["out"]).unwrap();
+    for i in 0..10 {
+        d.push_values([i < 3]).unwrap();
+    }
+    let doing = branch_param::<Var>().intervene(values! { g => false });
+    let q = fit_map(&doing, &d.group(), &cfg)
+        .unwrap()
+        .params
+        .get("q")
+        .unwrap()[0];
+    assert!((q - 0.3).abs() < 1e-3, "q = {q}");
+    // A name of the model's own effect that is not a site: refused before any step.
+    let e = fit_map(
+        &branch_param::<Var>().condition(values! { nope => true }),
+        &d.group(),
+        &cfg,
+    )
+    .unwrap_err();
+    assert!(matches!(e, Error::UnknownSite { .. }), "{e:?}");
+    // A strict condition of the model's own that no record's run visits (every record has
+    // g = true, so `out` is never a site): refused once every record has been scored, as a
+    // query refuses it. Before, the learner ran the model without its effects' checks.
+    let mut d = Dataset::new(&["g"]).unwrap();
+    for _ in 0..5 {
+        d.push_values([true]).unwrap();
+    }
+    let e = fit_map(
+        &branch_param::<Var>().condition(values! { out => true }),
+        &d.group(),
+        &cfg,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, Error::SiteNotVisited { site, .. } if site == "out"),
+        "{e:?}"
+    );
+    // Lenient, it is allowed.
+    assert!(
+        fit_map(
+            &branch_param::<Var>()
+                .condition(values! { out => true })
+                .lenient(),
+            &d.group(),
+            &cfg,
+        )
+        .is_ok()
+    );
+}
+
+#[test]
 fn mini_batches_leave_unvisited_parameters_alone() {
     // 400 records with g = true (where `out` is not a site); with g = false, 100 of 400 have
     // out = true.

@@ -74,6 +74,12 @@ impl<'m, M: ModelInfo> Query<'m, M> {
         })
     }
 
+    /// The model queried.
+    #[inline]
+    pub(crate) fn model(&self) -> &'m M {
+        self.model
+    }
+
     /// The query's visit flags for its next execution, to run the model in.
     #[inline]
     pub(crate) fn next_run(&self) -> VisitLog<'_> {
@@ -86,6 +92,17 @@ impl<'m, M: ModelInfo> Query<'m, M> {
     /// [`Error::SiteNotVisited`] for a named site no execution visited.
     #[inline]
     pub(crate) fn end(self) -> Result<()> {
+        self.check_visited()
+    }
+
+    /// The strict effects' check of [`end`](Self::end), on the executions so far, for a
+    /// runner that goes on after it (the learner checks after its first pass over every
+    /// record).
+    ///
+    /// # Errors
+    /// As [`end`](Self::end).
+    #[inline]
+    pub(crate) fn check_visited(&self) -> Result<()> {
         self.model.end_query(self.visits.log())
     }
 }

@@ -23,6 +23,7 @@ use crate::effects::{
     Addr, ConditionHandler, Enumerator, Handler, Index, Model, Msg, SiteInfo, SiteKind, Visits,
 };
 use crate::error::{Error, Result};
+use crate::infer::Query;
 use crate::learn::adam::{Adam, AdamConfig};
 use crate::learn::data::Grouped;
 use crate::learn::params::{FittedParam, Params};
@@ -203,10 +204,11 @@ fn log_sum_exp_var(xs: &[Var]) -> Var {
     s.ln() + m
 }
 
-/// The log-likelihood of one record, summing out its unobserved discrete sites. With
-/// `unvisited`, the first site of the record no path visited is put there (when it is empty).
+/// The log-likelihood of one record, summing out its unobserved discrete sites, each path
+/// run in the query's flags (those of the model's own effects). With `unvisited`, the first
+/// site of the record no path visited is put there (when it is empty).
 fn record_log_lik<M: Model<Var>>(
-    model: &M,
+    query: &Query<'_, M>,
     state: &mut State,
     (record, sites): (&crate::effects::Assignment, &Resolved),
     max_paths: usize,
@@ -215,7 +217,8 @@ fn record_log_lik<M: Model<Var>>(
 ) -> Result<Var> {
     // The record's own flags (inline up to 32 entries): an address the record names visited
     // twice on a path is an error at every step; that every entry is visited is checked on the
-    // record's first pass (`unvisited`). The model's own effects are not checked here.
+    // record's first pass (`unvisited`).
+    let model = query.model();
     let visits = Visits::new(crate::cast::id32(record.len()));
     let mut e = Enumerator::<Var>::new();
     let mut paths: SmallVec<[Var; 16]> = SmallVec::new();
@@ -229,7 +232,7 @@ fn record_log_lik<M: Model<Var>>(
                 next: &mut e,
             };
             let mut h = ConditionHandler::new(record, sites, visits.next_run(), ph);
-            model.run(&mut h)
+            model.run_in(query.next_run(), &mut h)
         };
         match survived(result)? {
             Some(_) => {
@@ -259,11 +262,14 @@ fn record_log_lik<M: Model<Var>>(
 /// Fits the MAP point estimates of `model`'s parameters to `data`.
 ///
 /// The model runs with the gradient scalar [`Var`] (write it generic over `R: Real` and pass
-/// `R = Var`).
+/// `R = Var`). It may carry effects of its own (`model.intervene(..)` to learn under an
+/// intervention, `condition`, `block`, …): they are checked as a query checks them.
 ///
 /// # Errors
 /// - a record naming a site the model lacks or never visits ([`Error::UnknownSite`],
 ///   [`Error::SiteNotVisited`]), or with a value of the wrong type ([`Error::WrongType`]);
+///   the same for the names of the model's own effects (a strict one's sites must be visited
+///   by some record's run: checked once every record has been scored);
 /// - a record of probability zero ([`Error::ZeroEvidence`] naming the record);
 /// - a continuous `sample!` site that no record observes ([`Error::UndeclaredParameter`]:
 ///   declare parameters with `param!`);
@@ -349,6 +355,10 @@ fn fit<M: Model<Var>>(
             reason: format!("the relative tolerance must be finite and ≥ 0, got {tol}"),
         });
     }
+    // The model's own effects: their names now, their visits once every record has been
+    // scored (the strict ones must be visited by some record's run).
+    let query = Query::begin(model)?;
+    let mut own_checked = false;
     let graph = model.graph();
     let resolved: Vec<Resolved> = data
         .groups()
@@ -426,7 +436,7 @@ fn fit<M: Model<Var>>(
                 continue;
             }
             let check = (!checked[i]).then_some(&mut unvisited);
-            let ll = match record_log_lik(model, &mut state, (rec, sites), cfg.max_paths, i, check)
+            let ll = match record_log_lik(&query, &mut state, (rec, sites), cfg.max_paths, i, check)
             {
                 // Possible at the start but not now: the steps drove a parameter onto the edge
                 // of its support (a learning rate too large), which is divergence.
@@ -444,6 +454,10 @@ fn fit<M: Model<Var>>(
         }
         for (c, n) in checked.iter_mut().zip(&counts) {
             *c |= *n > 0;
+        }
+        if !own_checked && checked.iter().all(|c| *c) {
+            query.check_visited()?;
+            own_checked = true;
         }
         let loss = -(total + state.prior) / n_total as f64;
         if !last {
