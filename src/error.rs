@@ -296,10 +296,52 @@ pub enum Error {
     /// A belief was built from particles that cannot form a distribution.
     #[error("invalid belief: {0}")]
     InvalidBelief(String),
-    /// Internal signal: an execution reached probability zero and was abandoned.
+    /// Internal signal: an execution reached probability zero and was abandoned (see
+    /// [`Error::is_pruned`]). Only the crate's base runners make it: [`Pruning`] has no public
+    /// constructor.
     #[doc(hidden)]
     #[error("internal: execution pruned at zero probability")]
-    Pruned,
+    Pruned(Pruning),
+}
+
+/// The payload of the internal pruning signal: it cannot be built outside the crate, so no
+/// handler of a user's can forge a pruned execution.
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Pruning(());
+
+impl Error {
+    /// The signal of an execution that the base runner stopped at probability zero (evidence,
+    /// or an enumerated support point, of probability zero): a weight of zero, not a failure.
+    /// The queries turn it into a zero weight; a loop of one's own over
+    /// `model.run(&mut sampler)` should too (and pass every other error on).
+    ///
+    /// ```
+    /// use cardespot::effects::{Model, Sampler};
+    /// use cardespot::prelude::*;
+    /// use cardespot::rng::SiteRng;
+    /// use rand::SeedableRng;
+    ///
+    /// #[model]
+    /// fn never() -> bool {
+    ///     let x = sample!(Bernoulli::new(0.0)?);
+    ///     x
+    /// }
+    ///
+    /// let m = never().condition(values! { x => true });
+    /// let mut sampler = Sampler::<SiteRng, f64>::new(SiteRng::seed_from_u64(1), false);
+    /// assert!(m.run(&mut sampler).unwrap_err().is_pruned());
+    /// // A query weighs it zero: with no other execution, the evidence is impossible.
+    /// assert!(matches!(m.importance(10, 0), Err(Error::ZeroEvidence { .. })));
+    /// ```
+    pub fn is_pruned(&self) -> bool {
+        matches!(self, Error::Pruned(_))
+    }
+
+    /// The pruning signal (base runners only).
+    pub(crate) fn pruned() -> Error {
+        Error::Pruned(Pruning(()))
+    }
 }
 
 /// `Result` with [`enum@Error`].

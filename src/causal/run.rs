@@ -319,7 +319,7 @@ where
 /// The sampled bridge's base runner: the bridge's part and a sampler in one handler.
 ///
 /// Evidence — the conditioned action and the model's own `observe!` sites — is scored into
-/// `ll`; an evidence value of probability zero ends the run with [`Error::Pruned`]. A site a
+/// `ll`; an evidence value of probability zero ends the run with pruning ([`Error::is_pruned`](crate::Error::is_pruned)). A site a
 /// handler outside intervened on (the counterfactual's prediction, or `do` on the action) is
 /// not drawn.
 pub(crate) struct StepSampler<'a, A, Z, G> {

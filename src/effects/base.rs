@@ -12,9 +12,9 @@ use crate::real::Real;
 ///
 /// `log_likelihood` is the likelihood-weighting importance weight: the scaled log-probs of
 /// evidence (conditioned or observed sites) and of values imposed by a handler (replay), plus,
-/// for a site drawn from its prior under `scale(s)`, (s − 1)·log p. `log_joint` also includes latent sites (when
-/// `joint` is on). An evidence value of
-/// probability zero stops the execution with [`Error::Pruned`] and remembers the site.
+/// for a site drawn from its prior under `scale(s)`, (s − 1)·log p. `log_joint` also includes
+/// latent sites (when `joint` is on). An evidence value of probability zero stops the
+/// execution, pruned ([`Error::is_pruned`]), and remembers the site.
 pub struct Sampler<G, R: Real = f64> {
     /// The generator.
     pub(crate) rng: G,
@@ -171,8 +171,8 @@ impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
 }
 
 /// An execution's result with pruning taken out: `Ok(None)` when it stopped at probability
-/// zero ([`Error::Pruned`]: a weight of zero, not a failure), `Ok(Some(output))` when it ran
-/// to the end, and its error otherwise. The one place runners tell the two apart.
+/// zero (pruned, [`Error::is_pruned`]: a weight of zero, not a failure), `Ok(Some(output))`
+/// when it ran to the end, and its error otherwise. The one place runners tell the two apart.
 ///
 /// # Errors
 /// The execution's errors other than pruning.
@@ -180,13 +180,14 @@ impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
 pub(crate) fn survived<T>(result: Result<T>) -> Result<Option<T>> {
     match result {
         Ok(out) => Ok(Some(out)),
-        Err(Error::Pruned) => Ok(None),
+        Err(Error::Pruned(_)) => Ok(None),
         Err(e) => Err(e),
     }
 }
 
 /// Scores a value given to a site (evidence, or imposed by a handler): its scaled log-prob, or
-/// [`Error::Pruned`] at probability zero, remembering the site when it was evidence.
+/// the pruning signal ([`Error::is_pruned`]) at probability zero, remembering the site when it
+/// was evidence.
 #[inline]
 pub(crate) fn score_given<D: Distribution<R>, R: Real>(
     msg: &mut Msg<'_, D, R>,
@@ -202,7 +203,7 @@ pub(crate) fn score_given<D: Distribution<R>, R: Real>(
         if msg.is_observed() {
             *zero_site = Some(msg.addr.site);
         }
-        return Err(Error::Pruned);
+        return Err(Error::pruned());
     }
     if !raw_f.is_finite() {
         // +∞ (a density unbounded at the value: Beta or Dirichlet with a concentration
@@ -227,8 +228,8 @@ fn unbounded_density<D: Distribution<R>, R: Real>(msg: &Msg<'_, D, R>) -> Error 
 /// [`Enumerator::advance`] moves to the next path (depth first).
 ///
 /// A latent site without finite support is an [`Error::InfiniteSupport`] naming it. Support
-/// points of probability zero, and evidence of probability zero, end the execution with
-/// [`Error::Pruned`].
+/// points of probability zero, and evidence of probability zero, end the execution, pruned
+/// ([`Error::is_pruned`]).
 pub struct Enumerator<R: Real = f64> {
     path: SmallVec<[(usize, usize); 24]>,
     depth: usize,
@@ -359,7 +360,7 @@ impl<R: Real> Handler<R> for Enumerator<R> {
                 msg.value = Some(v);
                 msg.log_prob = lp;
                 if lp.to_f64() == f64::NEG_INFINITY {
-                    return Err(Error::Pruned);
+                    return Err(Error::pruned());
                 }
                 lp
             }
