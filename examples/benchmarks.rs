@@ -332,20 +332,21 @@ fn main() -> cardespot::Result<()> {
 const GRID_HORIZON: usize = 15;
 
 /// Evaluates planners built by `make` for `model` in `world` on the pool, without the states.
-fn run<W, M, Pl>(
+fn run<W, M, Pl, E>(
     pool: &rayon::ThreadPool,
     world: &W,
     model: &M,
     eval: &EvalConfig,
     label: &str,
-    make: impl Fn() -> cardespot::Result<Pl> + Sync,
+    make: impl Fn() -> Result<Pl, E> + Sync,
 ) -> cardespot::Result<Evaluation<()>>
 where
     W: Pomdp,
     M: cardespot::pomdp::FinitePomdp<Obs = W::Obs>,
     Pl: Planner<M>,
+    E: Into<cardespot::Error> + std::fmt::Debug,
 {
-    make()?;
+    make().map_err(Into::into)?;
     eprintln!("{label} ...");
     Ok(pool
         .install(|| {

@@ -344,5 +344,37 @@ impl Error {
     }
 }
 
+/// A setting outside its domain: what the configurations' `validate` (the planners', Adam's)
+/// and the planners' constructors return. It converts into [`Error::InvalidConfig`] (`?` in a
+/// function returning [`Result`]).
+///
+/// ```
+/// use cardespot::ConfigError;
+/// use cardespot::planner::DespotConfig;
+/// let e: ConfigError = DespotConfig { scenarios: 0, ..DespotConfig::default() }
+///     .validate()
+///     .unwrap_err();
+/// assert_eq!(e.param, "scenarios");
+/// let general: cardespot::Error = e.into();
+/// assert!(matches!(general, cardespot::Error::InvalidConfig { param: "scenarios", .. }));
+/// ```
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("invalid configuration `{param}`: {reason}")]
+pub struct ConfigError {
+    /// The setting, e.g. `depth`.
+    pub param: &'static str,
+    /// What is wrong and what is expected.
+    pub reason: String,
+}
+
+impl From<ConfigError> for Error {
+    fn from(e: ConfigError) -> Self {
+        Error::InvalidConfig {
+            param: e.param,
+            reason: e.reason,
+        }
+    }
+}
+
 /// `Result` with [`enum@Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -138,7 +138,7 @@ pub mod value;
 pub mod __private;
 
 pub use cardespot_macros::{Category, SiteValue, model};
-pub use error::{Error, Result};
+pub use error::{ConfigError, Error, Result};
 /// The `nalgebra` crate of the vector types in the public API (`MultivariateNormal`'s
 /// `SVector`/`SMatrix`): `cardespot::nalgebra::Vector2`, at the version this crate uses.
 pub use nalgebra;

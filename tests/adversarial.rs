@@ -342,7 +342,9 @@ fn repeated_late() -> usize {
 // Planner settings
 
 fn despot_error(cfg: DespotConfig) -> Error {
-    Despot::<Tiger, _, _>::new(cfg, TrivialLowerBound, TrivialUpperBound).unwrap_err()
+    Despot::<Tiger, _, _>::new(cfg, TrivialLowerBound, TrivialUpperBound)
+        .unwrap_err()
+        .into()
 }
 
 #[test]
@@ -367,16 +369,7 @@ fn a_time_budget_that_would_overflow_the_clock_is_refused() {
         ..PomcpConfig::default()
     })
     .unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::InvalidConfig {
-                param: "budget",
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    assert_eq!(e.param, "budget", "{e:?}");
     // The longest accepted budget still searches (and stops when the tree is solved).
     assert!(
         DespotConfig {
@@ -452,10 +445,7 @@ fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
         ..PomcpConfig::default()
     })
     .unwrap_err();
-    assert!(
-        matches!(e, Error::InvalidConfig { param: "depth", .. }),
-        "{e:?}"
-    );
+    assert_eq!(e.param, "depth", "{e:?}");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -743,10 +733,7 @@ fn shapes_too_large_to_score_in_f64_are_refused() {
     use cardespot::dist::{Beta, Gamma, MAX_SHAPE};
     // Before: Beta(1e300, 1e300) had a log-density of 2.4e296 at 0.5 (the truth is about 346).
     let e = Beta::new(1e300, 1e300).unwrap_err();
-    assert!(
-        matches!(e, Error::InvalidParameter { dist: "Beta", .. }),
-        "{e:?}"
-    );
+    assert_eq!(e.dist, "Beta", "{e:?}");
     assert!(Gamma::new(1e11, 1.0).is_err());
     assert!(Dirichlet::new(&[1.0, 1e12]).is_err());
     // At the largest accepted shape the log-density is still accurate: 60-digit values.

@@ -5,7 +5,7 @@
 
 use cardespot::dist::{
     Bernoulli, Beta, Categorical, Dirichlet, Distribution, Gamma, MultivariateNormal, Normal,
-    Uniform, UniformInt,
+    ParamError, Uniform, UniformInt,
 };
 use cardespot::nalgebra::{Matrix2, Vector2};
 use cardespot::rng::stream;
@@ -34,15 +34,20 @@ fn extreme() -> impl Strategy<Value = f64> {
 
 /// Either an error naming `dist`, or draws and densities that are never NaN or +∞.
 fn check<D: Distribution<f64>>(
-    made: Result<D>,
+    made: Result<D, ParamError>,
     dist: &str,
     probe: &[D::Value],
 ) -> std::result::Result<(), TestCaseError> {
     match made {
-        Err(Error::InvalidParameter { dist: d, .. }) => {
-            prop_assert_eq!(d, dist);
+        Err(e) => {
+            prop_assert_eq!(e.dist, dist);
+            // It converts into the crate's error, naming the same distribution.
+            let general = Error::from(e);
+            prop_assert!(
+                matches!(general, Error::InvalidParameter { dist: d, .. } if d == dist),
+                "{general:?}"
+            );
         }
-        Err(other) => prop_assert!(false, "{dist}: unexpected error {other:?}"),
         Ok(d) => {
             let mut rng = stream(11, 0, 0);
             for _ in 0..20 {
@@ -100,13 +105,13 @@ proptest! {
 mod planners {
     use std::time::Duration;
 
+    use cardespot::ConfigError;
     use cardespot::models::tiger::Tiger;
     use cardespot::planner::{
         Budget, DefaultPolicyLowerBound, Despot, DespotConfig, Exploration, MAX_DEPTH, Pomcp,
         PomcpConfig, RandomPolicy, RootBelief, TrivialUpperBound,
     };
     use cardespot::pomdp::{ParticleBelief, Planner, Pomdp};
-    use cardespot::{Error, Result};
     use proptest::prelude::*;
     use proptest::test_runner::RngSeed;
 
@@ -155,10 +160,15 @@ mod planners {
         }
     }
 
-    fn outcome(made: Result<impl Planner<Tiger>>) -> std::result::Result<(), TestCaseError> {
+    fn outcome(
+        made: Result<impl Planner<Tiger>, ConfigError>,
+    ) -> std::result::Result<(), TestCaseError> {
         match made {
-            Err(Error::InvalidConfig { .. }) => Ok(()),
-            Err(e) => Err(TestCaseError::fail(format!("unexpected error {e:?}"))),
+            // A refused setting names itself.
+            Err(e) => {
+                prop_assert!(!e.param.is_empty() && !e.reason.is_empty(), "{e:?}");
+                Ok(())
+            }
             Ok(mut planner) => {
                 let tiger = Tiger::default();
                 let belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();

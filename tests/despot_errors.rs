@@ -15,8 +15,15 @@ use cardespot::rng::{SiteRng, stream};
 
 fn config_error(cfg: DespotConfig) -> String {
     let e = Despot::<Tiger, _, _>::new(cfg, TrivialLowerBound, TrivialUpperBound).unwrap_err();
-    assert!(matches!(e, Error::InvalidConfig { .. }), "{e:?}");
-    e.to_string()
+    // The planner's own error type, and the crate's error it converts into: the same text.
+    let text = e.to_string();
+    let general = Error::from(e);
+    assert!(
+        matches!(general, Error::InvalidConfig { .. }),
+        "{general:?}"
+    );
+    assert_eq!(general.to_string(), text);
+    text
 }
 
 #[test]

@@ -87,7 +87,8 @@ where
     let config = despot_config(args)?;
     let upper = MdpUpperBound::new(model)?;
     let build = || -> Result<Planner<M>> {
-        Despot::new(
+        Despot::for_model(
+            model,
             config,
             DefaultPolicyLowerBound::new(RandomPolicy),
             upper.clone(),

@@ -69,7 +69,8 @@ fn config(trials: u64) -> DespotConfig {
 }
 
 fn planner<M: FinitePomdp>(m: &M, trials: u64) -> Result<Planner<M>> {
-    Despot::new(
+    Despot::for_model(
+        m,
         config(trials),
         DefaultPolicyLowerBound::new(RandomPolicy),
         MdpUpperBound::new(m)?,
@@ -339,8 +340,9 @@ type SampledPlanner<M> = Despot<
 >;
 
 /// A planner for a sampled model: no MDP table, so the trivial upper bound.
-fn planner_sampled<M: Pomdp>(_m: &M, trials: u64) -> Result<SampledPlanner<M>> {
-    Despot::new(
+fn planner_sampled<M: Pomdp>(m: &M, trials: u64) -> Result<SampledPlanner<M>> {
+    Despot::for_model(
+        m,
         config(trials),
         DefaultPolicyLowerBound::new(RandomPolicy),
         TrivialUpperBound,

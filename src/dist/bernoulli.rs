@@ -4,6 +4,7 @@ use rand::RngExt;
 
 use super::Distribution;
 use super::validate::{invalid, probability};
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 
@@ -48,9 +49,9 @@ impl Bernoulli<f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) (`p`) when `p` is not in
+    /// [`ParamError`] (`p`) when `p` is not in
     /// `[0, 1]`.
-    pub fn new(p: f64) -> Result<Self> {
+    pub fn new(p: f64) -> Result<Self, ParamError> {
         Self::with_prob(p)
     }
 
@@ -69,9 +70,9 @@ impl Bernoulli<f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) (`logit`) when `logit` is
+    /// [`ParamError`] (`logit`) when `logit` is
     /// NaN.
-    pub fn from_logit(logit: f64) -> Result<Self> {
+    pub fn from_logit(logit: f64) -> Result<Self, ParamError> {
         if logit.is_nan() {
             return Err(invalid(NAME, "logit", "must be a number, got NaN"));
         }
@@ -96,7 +97,7 @@ impl<R: Real> Bernoulli<R> {
     /// # Errors
     ///
     /// As for [`Bernoulli::new`].
-    pub fn with_prob(p: R) -> Result<Self> {
+    pub fn with_prob(p: R) -> Result<Self, ParamError> {
         probability(NAME, "p", p.to_f64())?;
         Ok(Bernoulli { p, q: R::one() - p })
     }

@@ -4,6 +4,7 @@ use rand_distr::Distribution as _;
 
 use super::Distribution;
 use super::validate::{invalid, shape};
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 
@@ -41,9 +42,9 @@ impl Beta<f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `alpha` (`alpha`) or
+    /// [`ParamError`] when `alpha` (`alpha`) or
     /// `beta` (`beta`) is not positive and finite.
-    pub fn new(alpha: f64, beta: f64) -> Result<Self> {
+    pub fn new(alpha: f64, beta: f64) -> Result<Self, ParamError> {
         Self::with_params(alpha, beta)
     }
 }
@@ -62,7 +63,7 @@ impl<R: Real> Beta<R> {
     /// # Errors
     ///
     /// As for [`Beta::new`].
-    pub fn with_params(alpha: R, beta: R) -> Result<Self> {
+    pub fn with_params(alpha: R, beta: R) -> Result<Self, ParamError> {
         let a = shape(NAME, "alpha", alpha.to_f64())?;
         let b = shape(NAME, "beta", beta.to_f64())?;
         let sampler = rand_distr::Beta::new(a, b)

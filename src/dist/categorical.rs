@@ -9,6 +9,7 @@ use smallvec::SmallVec;
 
 use super::Distribution;
 use super::validate::{Indexed, invalid, non_negative};
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 use crate::value::Category;
@@ -63,7 +64,7 @@ impl<T: Category, R: Real> fmt::Debug for Categorical<T, R> {
 }
 
 /// Checks the number of categories against `T`.
-fn check_len<T: Category>(param: &str, len: usize) -> Result<()> {
+fn check_len<T: Category>(param: &str, len: usize) -> Result<(), ParamError> {
     if len == 0 {
         return Err(invalid(
             NAME,
@@ -100,7 +101,10 @@ fn check_len<T: Category>(param: &str, len: usize) -> Result<()> {
 
 /// Checks that `probs` (as `f64`) is a probability vector.
 /// Checks the probabilities and returns their sum (within the tolerance of 1).
-fn check_probs<T: Category>(probs: impl Iterator<Item = f64>, len: usize) -> Result<f64> {
+fn check_probs<T: Category>(
+    probs: impl Iterator<Item = f64>,
+    len: usize,
+) -> Result<f64, ParamError> {
     check_len::<T>("probs", len)?;
     let mut sum = 0.0;
     for (i, p) in probs.enumerate() {
@@ -132,10 +136,10 @@ impl<T: Category> Categorical<T, f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `probs` is empty, has
+    /// [`ParamError`] when `probs` is empty, has
     /// the wrong length for `T`, has an entry that is negative or not finite (`probs[i]`), or
     /// does not sum to 1 within 1e-6 (`probs`).
-    pub fn new(probs: &[f64]) -> Result<Self> {
+    pub fn new(probs: &[f64]) -> Result<Self, ParamError> {
         Self::with_probs(probs)
     }
 
@@ -150,10 +154,10 @@ impl<T: Category> Categorical<T, f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `weights` is empty,
+    /// [`ParamError`] when `weights` is empty,
     /// has the wrong length for `T`, has an entry that is negative or not finite
     /// (`weights[i]`), or is all zero (`weights`).
-    pub fn from_weights(weights: &[f64]) -> Result<Self> {
+    pub fn from_weights(weights: &[f64]) -> Result<Self, ParamError> {
         check_len::<T>("weights", weights.len())?;
         let mut max = 0.0f64;
         for (i, &w) in weights.iter().enumerate() {
@@ -185,10 +189,10 @@ impl<T: Category> Categorical<T, f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `logits` is empty, has
+    /// [`ParamError`] when `logits` is empty, has
     /// the wrong length for `T`, has an entry that is NaN or `+inf` (`logits[i]`), or has no
     /// finite entry (`logits`).
-    pub fn from_logits(logits: &[f64]) -> Result<Self> {
+    pub fn from_logits(logits: &[f64]) -> Result<Self, ParamError> {
         check_len::<T>("logits", logits.len())?;
         let mut max = f64::NEG_INFINITY;
         for (i, &x) in logits.iter().enumerate() {
@@ -231,7 +235,7 @@ impl<T: Category, R: Real> Categorical<T, R> {
     /// # Errors
     ///
     /// As for [`Categorical::new`].
-    pub fn with_probs(probs: &[R]) -> Result<Self> {
+    pub fn with_probs(probs: &[R]) -> Result<Self, ParamError> {
         let sum = check_probs::<T>(probs.iter().map(|p| p.to_f64()), probs.len())?;
         let mut probs = SmallVec::from_slice(probs);
         // Within the tolerance but visibly off 1 (more than rounding): renormalise, so that
@@ -249,9 +253,9 @@ impl<T: Category, R: Real> Categorical<T, R> {
     /// Wraps probabilities already known to be valid.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) should `T::from_index`
+    /// [`ParamError`] should `T::from_index`
     /// refuse an index it accepted in the checks (an inconsistent [`Category`] impl).
-    fn from_checked(probs: SmallVec<[R; 8]>) -> Result<Self> {
+    fn from_checked(probs: SmallVec<[R; 8]>) -> Result<Self, ParamError> {
         let last_nonzero = probs.iter().rposition(|p| p.to_f64() > 0.0).unwrap_or(0);
         let Some(last_value) = T::from_index(last_nonzero) else {
             return Err(invalid(
@@ -404,7 +408,7 @@ mod tests {
         }
     }
 
-    fn err_string<T: std::fmt::Debug>(r: Result<T>) -> String {
+    fn err_string<T: std::fmt::Debug>(r: Result<T, super::ParamError>) -> String {
         r.unwrap_err().to_string()
     }
 

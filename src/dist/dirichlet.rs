@@ -7,6 +7,7 @@ use smallvec::SmallVec;
 
 use super::Distribution;
 use super::validate::{Indexed, invalid, shape};
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 use crate::value::{SiteValue, Value};
@@ -132,10 +133,10 @@ impl Dirichlet<f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when there are fewer than
+    /// [`ParamError`] when there are fewer than
     /// two entries or their sum overflows (`concentration`), or an entry is not positive and
     /// finite (`concentration[i]`).
-    pub fn new(concentration: &[f64]) -> Result<Self> {
+    pub fn new(concentration: &[f64]) -> Result<Self, ParamError> {
         Self::with_concentration(concentration)
     }
 
@@ -150,8 +151,8 @@ impl Dirichlet<f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) (`k`) when `k < 2`.
-    pub fn uniform(k: usize) -> Result<Self> {
+    /// [`ParamError`] (`k`) when `k < 2`.
+    pub fn uniform(k: usize) -> Result<Self, ParamError> {
         if k < 2 {
             return Err(invalid(
                 NAME,
@@ -176,9 +177,9 @@ impl<R: Real> Dirichlet<R> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `k < 2` or `alpha` is not
+    /// [`ParamError`] when `k < 2` or `alpha` is not
     /// positive and finite.
-    pub fn symmetric(k: usize, alpha: f64) -> Result<Self> {
+    pub fn symmetric(k: usize, alpha: f64) -> Result<Self, ParamError> {
         if k < 2 {
             return Err(invalid(
                 NAME,
@@ -203,7 +204,7 @@ impl<R: Real> Dirichlet<R> {
     /// # Errors
     ///
     /// As for [`Dirichlet::new`].
-    pub fn with_concentration(concentration: &[R]) -> Result<Self> {
+    pub fn with_concentration(concentration: &[R]) -> Result<Self, ParamError> {
         let k = concentration.len();
         if k < 2 {
             return Err(invalid(

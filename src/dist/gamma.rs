@@ -4,6 +4,7 @@ use rand_distr::Distribution as _;
 
 use super::Distribution;
 use super::validate::{invalid, positive};
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 
@@ -40,10 +41,10 @@ impl Gamma<f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `shape` (`shape`) or
+    /// [`ParamError`] when `shape` (`shape`) or
     /// `rate` (`rate`) is not positive and finite, or `rate` is so small that `1 / rate`
     /// overflows (`rate`).
-    pub fn new(shape: f64, rate: f64) -> Result<Self> {
+    pub fn new(shape: f64, rate: f64) -> Result<Self, ParamError> {
         Self::with_params(shape, rate)
     }
 }
@@ -62,7 +63,7 @@ impl<R: Real> Gamma<R> {
     /// # Errors
     ///
     /// As for [`Gamma::new`].
-    pub fn with_params(shape: R, rate: R) -> Result<Self> {
+    pub fn with_params(shape: R, rate: R) -> Result<Self, ParamError> {
         let a = super::validate::shape(NAME, "shape", shape.to_f64())?;
         let b = positive(NAME, "rate", rate.to_f64())?;
         let scale = 1.0 / b;

@@ -2,8 +2,8 @@
 //!
 //! Every distribution is generic over the scalar type [`Real`] of its parameters and its
 //! `log_prob` (default `f64`), so the same model body serves sampling, inference and learning.
-//! Constructors validate their parameters and return [`Error::InvalidParameter`](crate::Error::InvalidParameter) naming the
-//! parameter at fault.
+//! Constructors validate their parameters and return a [`ParamError`] naming the parameter at
+//! fault (it converts into [`Error::InvalidParameter`](crate::Error::InvalidParameter)).
 //!
 //! | distribution | value | support |
 //! |---|---|---|
@@ -26,6 +26,7 @@ mod beta;
 mod categorical;
 mod delta;
 mod dirichlet;
+mod error;
 mod gamma;
 mod mvn;
 mod normal;
@@ -40,6 +41,7 @@ pub use beta::Beta;
 pub use categorical::Categorical;
 pub use delta::Delta;
 pub use dirichlet::{Dirichlet, Simplex};
+pub use error::ParamError;
 pub use gamma::Gamma;
 pub use mvn::MultivariateNormal;
 pub use normal::Normal;

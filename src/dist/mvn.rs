@@ -7,6 +7,7 @@ use smallvec::SmallVec;
 
 use super::validate::invalid;
 use super::{Distribution, Support};
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 
@@ -41,7 +42,7 @@ pub struct MultivariateNormal<const N: usize, R: Real = f64> {
 }
 
 /// Checks that every entry of `mean` is finite.
-fn check_mean<R: Real, const N: usize>(mean: &SVector<R, N>) -> Result<()> {
+fn check_mean<R: Real, const N: usize>(mean: &SVector<R, N>) -> Result<(), ParamError> {
     match mean.iter().position(|x| !x.to_f64().is_finite()) {
         Some(i) => Err(invalid(
             NAME,
@@ -70,10 +71,10 @@ impl<const N: usize> MultivariateNormal<N, f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `mean` has a
+    /// [`ParamError`] when `mean` has a
     /// non-finite entry (`mean`), or the covariance has a non-finite entry, is not
     /// symmetric, or is not positive definite (`covariance`).
-    pub fn new(mean: SVector<f64, N>, covariance: SMatrix<f64, N, N>) -> Result<Self> {
+    pub fn new(mean: SVector<f64, N>, covariance: SMatrix<f64, N, N>) -> Result<Self, ParamError> {
         check_mean(&mean)?;
         let mut max_abs = 0.0f64;
         for i in 0..N {
@@ -133,7 +134,7 @@ impl<const N: usize> MultivariateNormal<N, f64> {
     /// # Errors
     ///
     /// As [`with_cholesky`](Self::with_cholesky).
-    pub fn from_cholesky(mean: SVector<f64, N>, l: SMatrix<f64, N, N>) -> Result<Self> {
+    pub fn from_cholesky(mean: SVector<f64, N>, l: SMatrix<f64, N, N>) -> Result<Self, ParamError> {
         Self::with_cholesky(mean, l)
     }
 }
@@ -154,10 +155,10 @@ impl<const N: usize, R: Real> MultivariateNormal<N, R> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `mean` has a
+    /// [`ParamError`] when `mean` has a
     /// non-finite entry (`mean`), or `l` has a nonzero entry above the diagonal, a
     /// non-finite entry, or a diagonal entry that is not positive (`scale_tril`).
-    pub fn with_cholesky(mean: SVector<R, N>, l: SMatrix<R, N, N>) -> Result<Self> {
+    pub fn with_cholesky(mean: SVector<R, N>, l: SMatrix<R, N, N>) -> Result<Self, ParamError> {
         check_mean(&mean)?;
         for i in 0..N {
             for j in 0..N {

@@ -4,6 +4,7 @@ use rand_distr::{Distribution as _, StandardNormal};
 
 use super::Distribution;
 use super::validate::{finite, positive};
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 
@@ -40,9 +41,9 @@ impl Normal<f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `loc` is not finite
+    /// [`ParamError`] when `loc` is not finite
     /// (`loc`) or `scale` is not positive and finite (`scale`).
-    pub fn new(loc: f64, scale: f64) -> Result<Self> {
+    pub fn new(loc: f64, scale: f64) -> Result<Self, ParamError> {
         Self::with_params(loc, scale)
     }
 }
@@ -61,7 +62,7 @@ impl<R: Real> Normal<R> {
     /// # Errors
     ///
     /// As for [`Normal::new`].
-    pub fn with_params(loc: R, scale: R) -> Result<Self> {
+    pub fn with_params(loc: R, scale: R) -> Result<Self, ParamError> {
         finite(NAME, "loc", loc.to_f64())?;
         positive(NAME, "scale", scale.to_f64())?;
         Ok(Normal {

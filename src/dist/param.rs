@@ -2,8 +2,9 @@
 
 use smallvec::SmallVec;
 
+use crate::dist::ParamError;
 use crate::dist::{Distribution, Support};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::real::Real;
 
 /// A parameter site with no prior (an improper flat density, log-prob 0): the MAP learner
@@ -30,10 +31,10 @@ impl<R: Real> Param<R> {
     /// A parameter starting at `init`, constrained to `support` (real, positive or an interval).
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] when `init` is not finite, lies outside the support, or the
+    /// [`ParamError`] when `init` is not finite, lies outside the support, or the
     /// support is a simplex (use a Dirichlet-prior site for a probability vector).
-    pub fn new(init: f64, support: Support) -> Result<Self> {
-        let bad = |reason: String| Error::InvalidParameter {
+    pub fn new(init: f64, support: Support) -> Result<Self, ParamError> {
+        let bad = |reason: String| ParamError {
             dist: "Param",
             param: "init".into(),
             reason,
@@ -70,7 +71,7 @@ impl<R: Real> Param<R> {
     ///
     /// # Errors
     /// As [`Param::new`].
-    pub fn real(init: f64) -> Result<Self> {
+    pub fn real(init: f64) -> Result<Self, ParamError> {
         Self::new(init, Support::Real)
     }
 }

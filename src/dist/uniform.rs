@@ -4,6 +4,7 @@ use rand::RngExt;
 
 use super::Distribution;
 use super::validate::{finite, invalid};
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 
@@ -39,10 +40,10 @@ impl Uniform<f64> {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `low` is not finite
+    /// [`ParamError`] when `low` is not finite
     /// (`low`), `high` is not finite (`high`), `high <= low` (`high`), or `high - low`
     /// overflows (`high`).
-    pub fn new(low: f64, high: f64) -> Result<Self> {
+    pub fn new(low: f64, high: f64) -> Result<Self, ParamError> {
         Self::with_bounds(low, high)
     }
 }
@@ -61,7 +62,7 @@ impl<R: Real> Uniform<R> {
     /// # Errors
     ///
     /// As for [`Uniform::new`].
-    pub fn with_bounds(low: R, high: R) -> Result<Self> {
+    pub fn with_bounds(low: R, high: R) -> Result<Self, ParamError> {
         let lo = finite(NAME, "low", low.to_f64())?;
         let hi = finite(NAME, "high", high.to_f64())?;
         if hi <= lo {

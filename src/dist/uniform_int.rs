@@ -4,6 +4,7 @@ use rand::RngExt;
 
 use super::Distribution;
 use super::validate::invalid;
+use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
 
@@ -41,8 +42,8 @@ impl UniformInt {
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) (`n`) when `n == 0`.
-    pub fn new(n: usize) -> Result<Self> {
+    /// [`ParamError`] (`n`) when `n == 0`.
+    pub fn new(n: usize) -> Result<Self, ParamError> {
         if n == 0 {
             return Err(invalid(
                 NAME,

@@ -1,11 +1,12 @@
 //! Parameter checks shared by the distributions' constructors.
 //!
-//! Each helper returns the checked value or an [`Error::InvalidParameter`] naming the
+//! Each helper returns the checked value or a [`ParamError`] naming the
 //! distribution and parameter and saying what was expected and what was given.
 
 use std::fmt;
 
-use crate::error::{Error, Result};
+use crate::dist::ParamError;
+use crate::error::Result;
 
 /// A parameter name with an index, displayed as `name[i]` (built only when an error is).
 #[derive(Clone, Copy, Debug)]
@@ -17,13 +18,13 @@ impl fmt::Display for Indexed<'_> {
     }
 }
 
-/// An [`Error::InvalidParameter`].
+/// A [`ParamError`].
 pub(crate) fn invalid(
     dist: &'static str,
     param: impl fmt::Display,
     reason: impl Into<String>,
-) -> Error {
-    Error::InvalidParameter {
+) -> ParamError {
+    ParamError {
         dist,
         param: param.to_string(),
         reason: reason.into(),
@@ -31,7 +32,11 @@ pub(crate) fn invalid(
 }
 
 /// `x` must be finite (not NaN, not infinite).
-pub(crate) fn finite(dist: &'static str, param: impl fmt::Display, x: f64) -> Result<f64> {
+pub(crate) fn finite(
+    dist: &'static str,
+    param: impl fmt::Display,
+    x: f64,
+) -> Result<f64, ParamError> {
     if x.is_finite() {
         Ok(x)
     } else {
@@ -40,7 +45,11 @@ pub(crate) fn finite(dist: &'static str, param: impl fmt::Display, x: f64) -> Re
 }
 
 /// `x` must be positive and finite.
-pub(crate) fn positive(dist: &'static str, param: impl fmt::Display, x: f64) -> Result<f64> {
+pub(crate) fn positive(
+    dist: &'static str,
+    param: impl fmt::Display,
+    x: f64,
+) -> Result<f64, ParamError> {
     if x > 0.0 && x.is_finite() {
         Ok(x)
     } else {
@@ -59,7 +68,11 @@ pub(crate) fn positive(dist: &'static str, param: impl fmt::Display, x: f64) -> 
 pub const MAX_SHAPE: f64 = 1e10;
 
 /// `x` must be positive, finite and at most [`MAX_SHAPE`].
-pub(crate) fn shape(dist: &'static str, param: impl fmt::Display, x: f64) -> Result<f64> {
+pub(crate) fn shape(
+    dist: &'static str,
+    param: impl fmt::Display,
+    x: f64,
+) -> Result<f64, ParamError> {
     let x = positive(dist, &param, x)?;
     if x > MAX_SHAPE {
         return Err(invalid(
@@ -76,7 +89,11 @@ pub(crate) fn shape(dist: &'static str, param: impl fmt::Display, x: f64) -> Res
 }
 
 /// `x` must be finite and non-negative.
-pub(crate) fn non_negative(dist: &'static str, param: impl fmt::Display, x: f64) -> Result<f64> {
+pub(crate) fn non_negative(
+    dist: &'static str,
+    param: impl fmt::Display,
+    x: f64,
+) -> Result<f64, ParamError> {
     if x >= 0.0 && x.is_finite() {
         Ok(x)
     } else {
@@ -89,7 +106,11 @@ pub(crate) fn non_negative(dist: &'static str, param: impl fmt::Display, x: f64)
 }
 
 /// `x` must be a probability: in `[0, 1]`.
-pub(crate) fn probability(dist: &'static str, param: impl fmt::Display, x: f64) -> Result<f64> {
+pub(crate) fn probability(
+    dist: &'static str,
+    param: impl fmt::Display,
+    x: f64,
+) -> Result<f64, ParamError> {
     if (0.0..=1.0).contains(&x) {
         Ok(x)
     } else {

@@ -1,6 +1,6 @@
 //! The Adam optimiser (Kingma & Ba 2015).
 
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Result};
 
 /// Adam's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,10 +26,10 @@ impl AdamConfig {
     /// ```
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] naming the first setting out of its domain: the learning
-    /// rate must be positive and finite, β₁ and β₂ in [0, 1), ε positive and finite.
-    pub fn validate(&self) -> Result<()> {
-        let bad = |param: &'static str, reason: String| Err(Error::InvalidConfig { param, reason });
+    /// [`ConfigError`] naming the first setting out of its domain: the learning rate must be
+    /// positive and finite, β₁ and β₂ in [0, 1), ε positive and finite.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |param: &'static str, reason: String| Err(ConfigError { param, reason });
         if !(self.lr.is_finite() && self.lr > 0.0) {
             return bad(
                 "adam.lr",

@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Result};
 
 /// What a DESPOT search does when a node's upper bound comes out below its default policy's
 /// value (a bound that is not one, or a lucky rollout against an expected bound).
@@ -48,7 +48,7 @@ impl Budget {
     }
 
     /// Checks the budget; `what` names one search iteration ("trial", "simulation").
-    pub(crate) fn validate(&self, what: &str) -> Result<()> {
+    pub(crate) fn validate(&self, what: &str) -> Result<(), ConfigError> {
         match *self {
             Budget::Trials(0) => Err(bad(
                 "budget",
@@ -74,7 +74,7 @@ impl Budget {
 pub const MAX_DEPTH: usize = 10_000_000;
 
 /// A planner's depth must lie in 1..=[`MAX_DEPTH`]; `what` names it ("search", "simulation").
-pub(crate) fn check_depth(depth: usize, what: &str) -> Result<()> {
+pub(crate) fn check_depth(depth: usize, what: &str) -> Result<(), ConfigError> {
     if depth == 0 {
         return Err(bad(
             "depth",
@@ -152,16 +152,16 @@ impl Default for DespotConfig {
     }
 }
 
-fn bad(param: &'static str, reason: String) -> Error {
-    Error::InvalidConfig { param, reason }
+pub(crate) fn bad(param: &'static str, reason: String) -> ConfigError {
+    ConfigError { param, reason }
 }
 
 impl DespotConfig {
     /// Checks every parameter.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] naming the first parameter out of its domain.
-    pub fn validate(&self) -> Result<()> {
+    /// [`ConfigError`] naming the first parameter out of its domain.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.scenarios == 0 {
             return Err(bad(
                 "scenarios",
@@ -213,9 +213,9 @@ impl DespotConfig {
             + (self.depth as f64 + 1.0) * 8.0
     }
 
-    /// [`Error::InvalidConfig`] on `memory_limit` when [`up_front_bytes`](Self::up_front_bytes)
+    /// [`ConfigError`] on `memory_limit` when [`up_front_bytes`](Self::up_front_bytes)
     /// exceeds it.
-    pub(crate) fn check_memory(&self, state_bytes: usize) -> Result<()> {
+    pub(crate) fn check_memory(&self, state_bytes: usize) -> Result<(), ConfigError> {
         let need = self.up_front_bytes(state_bytes);
         if need > self.memory_limit as f64 {
             return Err(bad(

@@ -124,8 +124,8 @@ where
     /// A planner with `config` and the two bounds.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`](crate::Error::InvalidConfig) from [`DespotConfig::validate`].
-    pub fn new(config: DespotConfig, lower: L, upper: U) -> Result<Self> {
+    /// [`ConfigError`](crate::ConfigError) from [`DespotConfig::validate`].
+    pub fn new(config: DespotConfig, lower: L, upper: U) -> Result<Self, crate::ConfigError> {
         config.validate()?;
         Ok(Self {
             config,

@@ -2,8 +2,8 @@
 
 use std::time::Duration;
 
-use crate::error::{Error, Result};
-use crate::planner::config::{Budget, check_depth};
+use crate::error::{ConfigError, Result};
+use crate::planner::config::{Budget, bad, check_depth};
 
 /// The UCB1 exploration constant c of POMCP's action selection.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -85,16 +85,12 @@ pub const MAX_OWN_PARTICLES: usize = 10_000_000;
 /// The most model steps one reinvigoration may take, particles × tries per particle (10⁹).
 pub const MAX_REINVIGORATION_STEPS: usize = 1_000_000_000;
 
-fn bad(param: &'static str, reason: String) -> Error {
-    Error::InvalidConfig { param, reason }
-}
-
 impl PomcpConfig {
     /// Checks every parameter.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] naming the first parameter out of its domain.
-    pub fn validate(&self) -> Result<()> {
+    /// [`ConfigError`] naming the first parameter out of its domain.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         self.budget.validate("simulation")?;
         if self.max_simulations == Some(0) {
             return Err(bad(

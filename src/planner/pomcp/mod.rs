@@ -121,8 +121,8 @@ impl<P: Pomdp> Pomcp<P, ModelPolicy> {
     /// [`default_action`](Pomdp::default_action) hook, or random legal actions.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] from [`PomcpConfig::validate`].
-    pub fn new(config: PomcpConfig) -> Result<Self> {
+    /// [`ConfigError`](crate::ConfigError) from [`PomcpConfig::validate`].
+    pub fn new(config: PomcpConfig) -> Result<Self, crate::ConfigError> {
         Self::with_rollout(config, ModelPolicy)
     }
 
@@ -131,7 +131,7 @@ impl<P: Pomdp> Pomcp<P, ModelPolicy> {
     ///
     /// # Errors
     /// As [`new`](Self::new).
-    pub fn for_model(model: &P, config: PomcpConfig) -> Result<Self> {
+    pub fn for_model(model: &P, config: PomcpConfig) -> Result<Self, crate::ConfigError> {
         let _ = model;
         Self::new(config)
     }
@@ -141,8 +141,8 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
     /// A planner with `config` and a rollout policy.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] from [`PomcpConfig::validate`].
-    pub fn with_rollout(config: PomcpConfig, rollout: R) -> Result<Self> {
+    /// [`ConfigError`](crate::ConfigError) from [`PomcpConfig::validate`].
+    pub fn with_rollout(config: PomcpConfig, rollout: R) -> Result<Self, crate::ConfigError> {
         config.validate()?;
         Ok(Self {
             config,
