@@ -367,9 +367,9 @@ impl AddrKey {
     /// ```
     ///
     /// # Errors
-    /// [`Error::BadAddress`] for an empty name, a malformed index or more than three components.
-    pub fn parse(text: &str) -> Result<AddrKey> {
-        let bad = |reason: &str| Error::BadAddress {
+    /// [`AddrError`] for an empty name, a malformed index or more than three components.
+    pub fn parse(text: &str) -> Result<AddrKey, AddrError> {
+        let bad = |reason: &str| AddrError {
             text: text.to_string(),
             reason: reason.to_string(),
         };
@@ -410,6 +410,34 @@ impl AddrKey {
     #[inline]
     pub fn matches(&self, addr: &Addr) -> bool {
         self.index == addr.index && self.name == addr.site.name
+    }
+}
+
+/// An address string that does not parse: what [`AddrKey::parse`] returns. It converts into
+/// the crate's [`Error::BadAddress`] (`?` in a function returning [`crate::Result`]).
+///
+/// ```
+/// use cardespot::effects::AddrKey;
+/// let e = AddrKey::parse("x[-1]").unwrap_err();
+/// assert_eq!(e.text, "x[-1]");
+/// let general: cardespot::Error = e.into();
+/// assert!(matches!(general, cardespot::Error::BadAddress { .. }));
+/// ```
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("cannot parse address `{text}`: {reason}")]
+pub struct AddrError {
+    /// The text given.
+    pub text: String,
+    /// Why it does not parse, and how an address is written.
+    pub reason: String,
+}
+
+impl From<AddrError> for Error {
+    fn from(e: AddrError) -> Self {
+        Error::BadAddress {
+            text: e.text,
+            reason: e.reason,
+        }
     }
 }
 

@@ -63,7 +63,7 @@ mod seed;
 mod trace;
 pub(crate) mod visits;
 
-pub use addr::{Addr, AddrKey, Graph, Index, SiteInfo, SiteKind};
+pub use addr::{Addr, AddrError, AddrKey, Graph, Index, SiteInfo, SiteKind};
 pub use assignment::Assignment;
 pub use base::{DEFAULT_MAX_SITES, Enumerator, Sampler};
 pub use block::{BlockHandler, Blocked, Hide};
