@@ -101,10 +101,10 @@ fn step(c: &mut Criterion) {
             let mut acc = 0.0;
             for i in 0..N {
                 let s = &states[(i as usize * 7) % states.len()];
-                acc += tag
-                    .step(s, (i % 5) as usize, &mut stream(1, i, 3))
-                    .unwrap()
-                    .reward;
+                // The whole step kept (`black_box`), not only its reward: Tag's reward does
+                // not depend on the opponent's move, which could then be optimised away.
+                let out = black_box(tag.step(s, (i % 5) as usize, &mut stream(1, i, 3)).unwrap());
+                acc += out.reward;
             }
             black_box(acc)
         });
@@ -116,10 +116,10 @@ fn step(c: &mut Criterion) {
             let mut acc = 0.0;
             for i in 0..N {
                 let s = &states[(i as usize * 7) % states.len()];
-                acc += lt
-                    .step(s, (i % 5) as usize, &mut stream(1, i, 3))
-                    .unwrap()
-                    .reward;
+                // The whole step kept (`black_box`), not only its reward: Tag's reward does
+                // not depend on the opponent's move, which could then be optimised away.
+                let out = black_box(lt.step(s, (i % 5) as usize, &mut stream(1, i, 3)).unwrap());
+                acc += out.reward;
             }
             black_box(acc)
         });
@@ -131,10 +131,10 @@ fn step(c: &mut Criterion) {
             let mut acc = 0.0;
             for i in 0..N {
                 let s = &states[i as usize % states.len()];
-                acc += rs
-                    .step(s, (i % 13) as usize, &mut stream(1, i, 3))
-                    .unwrap()
-                    .reward;
+                // The whole step kept (`black_box`), not only its reward: Tag's reward does
+                // not depend on the opponent's move, which could then be optimised away.
+                let out = black_box(rs.step(s, (i % 13) as usize, &mut stream(1, i, 3)).unwrap());
+                acc += out.reward;
             }
             black_box(acc)
         });

@@ -246,9 +246,12 @@ impl Floor {
     pub fn sample_opponent(&self, s: &TagState, u: f64) -> u8 {
         let (cells, cum, n) = &self.opp_cum[s.rob as usize * self.cells.len() + s.opp as usize];
         let n = *n as usize;
+        // The first outcome whose cumulative probability reaches `u`, the last one at most:
+        // since the sums grow, the number of them below `u` among the first n − 1. Counted
+        // without a branch per outcome (`u` is uniform, so a scan's exit is a coin flip).
         let mut j = 0;
-        while j + 1 < n && cum[j] < u {
-            j += 1;
+        for (k, &c) in cum[..4].iter().enumerate() {
+            j += usize::from(k + 1 < n && c < u);
         }
         cells[j]
     }
@@ -271,7 +274,7 @@ impl Floor {
     /// Tag's dynamics without the observation: the next state, the reward, and whether the
     /// step ended the episode (a tag on the opponent's cell, which leaves the state as it is
     /// and draws nothing; otherwise one uniform from `rng` moves the opponent).
-    #[inline]
+    #[inline(always)]
     pub fn tag_step(&self, s: &TagState, a: usize, rng: &mut SiteRng) -> (TagState, f64, bool) {
         let reward = Self::tag_reward(s, a);
         if a == TAG && s.rob == s.opp {
@@ -331,6 +334,44 @@ impl Floor {
         TagState {
             rob: (i / n) as u8,
             opp: (i % n) as u8,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Floor, TagState};
+    use crate::models::tag::Tag;
+
+    #[test]
+    fn the_opponent_s_move_is_the_first_outcome_whose_cumulative_probability_reaches_u() {
+        // The reference rule as a scan, against the count without branches, at every state of
+        // Tag's floor and of a small open floor, for uniforms on a fine grid, at each
+        // cumulative sum and next to it.
+        let open = Floor::from_rows(&["...", "...", "..."]).unwrap();
+        for floor in [Tag::new().floor().clone(), open] {
+            let n = floor.num_cells() as u8;
+            for rob in 0..n {
+                for opp in 0..n {
+                    let s = TagState { rob, opp };
+                    let i = rob as usize * floor.num_cells() + opp as usize;
+                    let (cells, cum, len) = &floor.opp_cum[i];
+                    let scan = |u: f64| {
+                        let mut j = 0;
+                        while j + 1 < *len as usize && cum[j] < u {
+                            j += 1;
+                        }
+                        cells[j]
+                    };
+                    let mut us: Vec<f64> = (0..=1000).map(|k| f64::from(k) / 1000.0).collect();
+                    for &c in &cum[..*len as usize] {
+                        us.extend([c, c.next_down(), c.next_up()]);
+                    }
+                    for u in us {
+                        assert_eq!(floor.sample_opponent(&s, u), scan(u), "{s:?} at u = {u}");
+                    }
+                }
+            }
         }
     }
 }

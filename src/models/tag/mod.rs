@@ -170,6 +170,7 @@ impl Tag {
     }
 
     /// The observation emitted in state `s`.
+    #[inline]
     pub fn observation(&self, s: &TagState) -> u8 {
         if s.rob == s.opp { Self::SAME } else { s.rob }
     }
