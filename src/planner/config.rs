@@ -12,8 +12,8 @@ pub enum CrossedBounds {
     /// [`SearchStats::bounds_crossed`](crate::planner::SearchStats::bounds_crossed) (default).
     #[default]
     Raise,
-    /// Stop the search with [`Error::CrossedBounds`] at the first such node: for checking a new
-    /// bound.
+    /// Stop the search with [`Error::CrossedBounds`](crate::Error::CrossedBounds) at the first
+    /// such node: for checking a new bound.
     Refuse,
 }
 
