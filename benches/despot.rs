@@ -116,8 +116,7 @@ fn step(c: &mut Criterion) {
             let mut acc = 0.0;
             for i in 0..N {
                 let s = &states[(i as usize * 7) % states.len()];
-                // The whole step kept (`black_box`), not only its reward: Tag's reward does
-                // not depend on the opponent's move, which could then be optimised away.
+                // The whole step kept (`black_box`), as for Tag.
                 let out = black_box(lt.step(s, (i % 5) as usize, &mut stream(1, i, 3)).unwrap());
                 acc += out.reward;
             }
@@ -131,8 +130,7 @@ fn step(c: &mut Criterion) {
             let mut acc = 0.0;
             for i in 0..N {
                 let s = &states[i as usize % states.len()];
-                // The whole step kept (`black_box`), not only its reward: Tag's reward does
-                // not depend on the opponent's move, which could then be optimised away.
+                // The whole step kept (`black_box`), as for Tag.
                 let out = black_box(rs.step(s, (i % 13) as usize, &mut stream(1, i, 3)).unwrap());
                 acc += out.reward;
             }

@@ -1,4 +1,7 @@
-//! The one error type of the crate.
+//! The crate's error type, [`enum@Error`], and [`ConfigError`], the one of the settings (the
+//! distributions' [`ParamError`](crate::dist::ParamError) and the addresses'
+//! [`AddrError`](crate::effects::AddrError) live with them); each narrow type converts into
+//! `Error`.
 //!
 //! Every variant names the site, distribution or parameter at fault and says how to fix it.
 
@@ -304,8 +307,8 @@ pub enum Error {
     Pruned(Pruning),
 }
 
-/// The payload of the internal pruning signal: it cannot be built outside the crate, so no
-/// handler of a user's can forge a pruned execution.
+/// The payload of the internal pruning signal: it cannot be constructed outside the crate
+/// (only passed on, as any error a handler receives).
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Pruning(());

@@ -211,8 +211,28 @@ fn three_flips() -> usize {
     usize::from(a) + usize::from(b) + usize::from(c)
 }
 
+/// Two draws, then evidence of probability zero: every run is pruned at its third site.
+#[model]
+fn two_flips_then_impossible() -> usize {
+    let a = sample!(Bernoulli::new(0.5)?);
+    let b = sample!(Bernoulli::new(0.5)?);
+    observe!("never" => Bernoulli::new(0.0)?, true);
+    usize::from(a) + usize::from(b)
+}
+
 #[test]
 fn the_site_limit_holds_for_models_without_loops_too() {
+    // Pruned runs count too: past the limit it is TooManySites, not the ZeroEvidence of a
+    // query whose every run was pruned.
+    let limited = |max_sites| ImportanceOptions {
+        particles: 5,
+        max_sites,
+        ..ImportanceOptions::default()
+    };
+    let e = importance_with(&two_flips_then_impossible(), limited(2)).unwrap_err();
+    assert!(matches!(e, Error::TooManySites { limit: 2 }), "{e:?}");
+    let e = importance_with(&two_flips_then_impossible(), limited(3)).unwrap_err();
+    assert!(matches!(e, Error::ZeroEvidence { .. }), "{e:?}");
     // Sites outside loops are counted during the run and checked once it ends (only indexed
     // sites, those of loops, are checked as they are visited): the same error either way.
     let too_many = |e: &Error| matches!(e, Error::TooManySites { limit: 2 });

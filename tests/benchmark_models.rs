@@ -224,6 +224,34 @@ fn rocksample_mdp_bound_dominates_the_east_bound() {
     assert!(e.to_string().contains("`discount`"));
 }
 
+/// An upper bound that counts the nodes it is asked about.
+struct Counting<U> {
+    inner: U,
+    calls: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+}
+
+impl<P: Pomdp, U: UpperBound<P>> UpperBound<P> for Counting<U> {
+    fn prepare(
+        &mut self,
+        model: &P,
+        setup: &cardespot::planner::BoundSetup,
+    ) -> cardespot::Result<()> {
+        self.inner.prepare(model, setup)
+    }
+
+    fn value(
+        &mut self,
+        model: &P,
+        states: &[P::State],
+        ids: &[u32],
+        ctx: &BoundCtx<'_>,
+    ) -> cardespot::Result<f64> {
+        self.calls
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.inner.value(model, states, ids, ctx)
+    }
+}
+
 #[test]
 fn bounds_that_do_not_fit_the_model_are_refused_before_the_search() {
     use cardespot::Error;
@@ -250,12 +278,17 @@ fn bounds_that_do_not_fit_the_model_are_refused_before_the_search() {
     let text = e.to_string();
     assert!(text.contains("MdpUpperBound") && text.contains("γ = 0.9") && text.contains("0.95"));
     // Built without the model, the same bound is refused by the first search, before any
-    // trial.
+    // node is evaluated (the bound counts its calls).
     let belief = ParticleBelief::from_weighted(small.initial_belief()).unwrap();
-    let mut despot = Despot::new(cfg, TrivialLowerBound, ub).unwrap();
+    let calls = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let counting = Counting {
+        inner: ub,
+        calls: calls.clone(),
+    };
+    let mut despot = Despot::new(cfg, TrivialLowerBound, counting).unwrap();
     let e = despot.search(&small, &belief, 0).unwrap_err();
     assert!(is_config(&e, "discount"), "{e}");
-    assert!(despot.last_stats().is_none());
+    assert_eq!(calls.load(std::sync::atomic::Ordering::Relaxed), 0);
     // An MDP solved for another model (another number of states), as a bound and as a
     // rollout policy, in DESPOT and in POMCP.
     let solution = std::sync::Arc::new(solve_mdp(&large, 1e-6, 100_000).unwrap());

@@ -513,6 +513,23 @@ fn the_model_s_own_effects_hold_while_it_learns() {
         )
         .is_ok()
     );
+    // A group of count 0 is never scored, and does not keep the check from running: the one
+    // record that would visit `out` has count 0.
+    let groups = cardespot::learn::Grouped::from_counts(vec![
+        (values! { g => true }, 5),
+        (values! { g => false }, 0),
+    ])
+    .unwrap();
+    let e = fit_map(
+        &branch_param::<Var>().condition(values! { out => true }),
+        &groups,
+        &cfg,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, Error::SiteNotVisited { site, .. } if site == "out"),
+        "{e:?}"
+    );
 }
 
 #[test]

@@ -24,7 +24,11 @@ pub struct SiteInfo {
     pub name: &'static str,
     /// `sample!` or `observe!`.
     pub kind: SiteKind,
-    /// Whether the site carries a run-time index (`x[t]`).
+    /// Whether the site carries a run-time index (`x[t]`). A site that one run of the model's
+    /// body may visit more than once must be indexed (`#[model]` requires it of every site in
+    /// a loop; a hand-written [`Model`](crate::effects::Model) must keep the rule): the base
+    /// runners check the site limit at indexed sites as they are visited, and at the others
+    /// only once the execution ends.
     pub indexed: bool,
     /// The number of index components (0 when not indexed).
     pub arity: u8,

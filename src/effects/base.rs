@@ -41,8 +41,9 @@ pub const DEFAULT_MAX_SITES: usize = 1_000_000;
 /// past it when the site is indexed. Every base runner calls it first.
 ///
 /// Only an indexed site can be visited without bound: a site in a loop must carry an index
-/// (`#[model]` requires it), and every other site is visited at most once per execution of the
-/// model's body. So the limit, which guards against a loop of sites that never ends, is checked
+/// (`#[model]` requires it; a hand-written [`Model`](crate::effects::Model) must keep the same
+/// rule, see [`SiteInfo::indexed`]), and every other site is visited at most once per run of
+/// the model's body (a counterfactual runs it twice in one execution: still bounded). So the limit, which guards against a loop of sites that never ends, is checked
 /// at indexed sites as they are visited, and for the rest once the execution is over
 /// ([`sites_within`]). A check at every site would cost a return path per site, and with it
 /// values that now stay in registers (a third of the time of a run of four sites).
@@ -103,7 +104,8 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
     }
 
     /// At most `n` sites per execution ([`DEFAULT_MAX_SITES`] by default): past it the
-    /// execution stops with [`Error::TooManySites`] rather than running on.
+    /// execution stops with [`Error::TooManySites`] at the next indexed site, and
+    /// [`check_sites`](Self::check_sites) refuses it once it ends.
     #[must_use]
     pub fn with_max_sites(mut self, n: usize) -> Self {
         self.max_sites = n;

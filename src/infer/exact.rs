@@ -89,9 +89,11 @@ pub fn enumerate_with<M: Model<f64>>(
             only.as_deref(),
             &mut repeats,
         );
-        match survived(result)? {
+        let result = survived(result)?;
+        // A pruned path too: the sites before the zero were visited.
+        e.check_sites()?;
+        match result {
             Some(out) => {
-                e.check_sites()?;
                 if e.log_joint > f64::NEG_INFINITY {
                     check_memory(
                         "exact enumeration",

@@ -155,9 +155,11 @@ pub fn importance_with<M: Model<f64>>(
             only.as_deref(),
             &mut repeats,
         );
-        match survived(result)? {
+        let result = survived(result)?;
+        // A pruned run too: the sites before the zero were visited.
+        sampler.check_sites()?;
+        match result {
             Some(out) => {
-                sampler.check_sites()?;
                 outputs.push(out);
                 log_w.push(sampler.log_likelihood);
                 if recording {

@@ -37,12 +37,13 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
         let mut h = TraceHandler::new(&mut trace, &mut sampler);
         model.run_in(query.next_run(), &mut h)
     };
-    let Some(out) = survived(out)? else {
+    let out = survived(out)?;
+    sampler.check_sites()?;
+    let Some(out) = out else {
         return Err(Error::ZeroEvidence {
             site: sampler.zero_site.map_or("(none)", |s| s.name).to_string(),
         });
     };
-    sampler.check_sites()?;
     query.end()?;
     Ok((out, trace))
 }

@@ -234,11 +234,11 @@ fn record_log_lik<M: Model<Var>>(
             let mut h = ConditionHandler::new(record, sites, visits.next_run(), ph);
             model.run_in(query.next_run(), &mut h)
         };
-        match survived(result)? {
-            Some(_) => {
-                e.check_sites()?;
-                paths.push(e.log_joint);
-            }
+        let result = survived(result)?;
+        // A pruned path too: the sites before the zero were visited.
+        e.check_sites()?;
+        match result {
+            Some(_) => paths.push(e.log_joint),
             None => zero_site = zero_site.or(e.zero_site),
         }
     }
@@ -398,7 +398,8 @@ fn fit<M: Model<Var>>(
     let mut grad: Vec<f64> = Vec::new();
     let mut mask: Vec<bool> = Vec::new();
     let mut counts: Vec<u64> = vec![0; data.distinct()];
-    let mut checked: Vec<bool> = vec![false; data.distinct()];
+    // A group of count 0 is never scored: nothing to check for it.
+    let mut checked: Vec<bool> = data.groups().iter().map(|g| g.1 == 0).collect();
     let mut converged = false;
     let mut reported = 0;
 

@@ -1,5 +1,5 @@
-// Only the base runners may stop an execution as pruned (a weight of zero): a handler of a
-// user's cannot forge the signal.
+// Only the base runners may stop an execution as pruned (a weight of zero): the signal's
+// payload cannot be constructed outside the crate.
 fn main() {
-    let _forged = cardespot::Error::Pruned(Default::default());
+    let _forged = cardespot::Error::Pruned(cardespot::error::Pruning(()));
 }

@@ -106,6 +106,7 @@ pub fn generate(world: &Grid, n: usize, uc_share: f64, seed: u64) -> Result<Data
             let mut h = crate::effects::TraceHandler::new(&mut trace, &mut sampler);
             crate::effects::Model::run(&grid_step(world, s), &mut h)?;
         }
+        sampler.check_sites()?;
         let e = trace.entries();
         // Sites in order: u, a, drift, delta.
         data.push(&[
