@@ -15,7 +15,7 @@ use smallvec::SmallVec;
 use crate::causal::problem::{CausalStep, Sites};
 use crate::dist::Distribution;
 use crate::effects::DEFAULT_MAX_SITES;
-use crate::effects::base::{count_site, score_given, sites_within};
+use crate::effects::base::{SiteCount, score_given};
 use crate::effects::{
     Addr, BlockHandler, Graph, Handler, Hide, Model, ModelInfo, Msg, SiteInfo, ValueSource,
 };
@@ -319,16 +319,16 @@ where
 /// The sampled bridge's base runner: the bridge's part and a sampler in one handler.
 ///
 /// Evidence — the conditioned action and the model's own `observe!` sites — is scored into
-/// `ll`; an evidence value of probability zero ends the run with pruning ([`Error::is_pruned`](crate::Error::is_pruned)). A site a
-/// handler outside intervened on (the counterfactual's prediction, or `do` on the action) is
-/// not drawn.
+/// `ll`; an evidence value of probability zero ends the run, pruned
+/// ([`Error::is_pruned`](crate::Error::is_pruned)). A site a handler outside intervened on (the
+/// counterfactual's prediction, or `do` on the action) is not drawn.
 pub(crate) struct StepSampler<'a, A, Z, G> {
     cap: Captured<'a, A, Z>,
     rng: G,
     /// Σ log-prob of the evidence of this run.
     ll: f64,
     /// Sites visited in this run (capped as in every base runner).
-    sites: usize,
+    visited: SiteCount,
 }
 
 impl<A, Z, G> Handler<f64> for StepSampler<'_, A, Z, G>
@@ -353,7 +353,7 @@ impl<A, Z, G: rand::Rng> StepSampler<'_, A, Z, G> {
     /// Scores evidence, or draws a value unless one is set.
     #[inline(always)]
     fn draw<D: Distribution<f64>>(&mut self, msg: &mut Msg<'_, D, f64>) -> Result<()> {
-        count_site(&mut self.sites, DEFAULT_MAX_SITES, msg.addr.site)?;
+        self.visited.visit(msg.addr.site)?;
         if msg.is_observed() && msg.value.is_some() {
             // The base runners' scoring: zero probability prunes, +∞ or NaN is an error.
             let mut zero_site = None;
@@ -496,10 +496,10 @@ pub(crate) fn sample_step<P: CausalStep, G: rand::Rng>(
         cap: Captured::new(sites, mode, obs_given),
         rng,
         ll: 0.0,
-        sites: 0,
+        visited: SiteCount::new(DEFAULT_MAX_SITES),
     };
     let next = model.run(&mut h)?;
-    sites_within(h.sites, DEFAULT_MAX_SITES)?;
+    h.visited.check()?;
     Ok((finish(problem, s, next, &h.cap)?, h.ll))
 }
 
@@ -522,7 +522,7 @@ pub(crate) fn sample_twin<P: CausalStep, G: rand::Rng>(
             cap: Captured::<P::Action, P::Obs>::new(sites, ActionMode::Condition(intent), None),
             rng: &mut rng,
             ll: 0.0,
-            sites: 0,
+            visited: SiteCount::new(DEFAULT_MAX_SITES),
         };
         let mut abduct = Abduct {
             exogenous: &sites.exogenous,
@@ -530,7 +530,7 @@ pub(crate) fn sample_twin<P: CausalStep, G: rand::Rng>(
             next: &mut base,
         };
         model.run(&mut abduct)?;
-        sites_within(base.sites, DEFAULT_MAX_SITES)?;
+        base.visited.check()?;
         base.cap.check_visits()?;
         (base.cap.ll_action, base.ll)
     };
@@ -538,14 +538,14 @@ pub(crate) fn sample_twin<P: CausalStep, G: rand::Rng>(
         cap: Captured::new(sites, ActionMode::Set(action), obs_given),
         rng: &mut rng,
         ll: 0.0,
-        sites: 0,
+        visited: SiteCount::new(DEFAULT_MAX_SITES),
     };
     let mut predict = Predict {
         values: &values,
         next: &mut base,
     };
     let next = model.run(&mut predict)?;
-    sites_within(base.sites, DEFAULT_MAX_SITES)?;
+    base.visited.check()?;
     let ll = ll_factual + base.ll;
     let mut ran = finish(problem, s, next, &base.cap)?;
     ran.ll_action = ll_intent;

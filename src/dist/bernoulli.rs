@@ -49,8 +49,7 @@ impl Bernoulli<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] (`p`) when `p` is not in
-    /// `[0, 1]`.
+    /// [`ParamError`] (`p`) when `p` is not in `[0, 1]`.
     pub fn new(p: f64) -> Result<Self, ParamError> {
         Self::with_prob(p)
     }
@@ -70,8 +69,7 @@ impl Bernoulli<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] (`logit`) when `logit` is
-    /// NaN.
+    /// [`ParamError`] (`logit`) when `logit` is NaN.
     pub fn from_logit(logit: f64) -> Result<Self, ParamError> {
         if logit.is_nan() {
             return Err(invalid(NAME, "logit", "must be a number, got NaN"));

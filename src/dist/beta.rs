@@ -42,8 +42,7 @@ impl Beta<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `alpha` (`alpha`) or
-    /// `beta` (`beta`) is not positive and finite.
+    /// [`ParamError`] when `alpha` (`alpha`) or `beta` (`beta`) is not positive and finite.
     pub fn new(alpha: f64, beta: f64) -> Result<Self, ParamError> {
         Self::with_params(alpha, beta)
     }

@@ -136,9 +136,8 @@ impl<T: Category> Categorical<T, f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `probs` is empty, has
-    /// the wrong length for `T`, has an entry that is negative or not finite (`probs[i]`), or
-    /// does not sum to 1 within 1e-6 (`probs`).
+    /// [`ParamError`] when `probs` is empty, has the wrong length for `T`, has an entry that is
+    /// negative or not finite (`probs[i]`), or does not sum to 1 within 1e-6 (`probs`).
     pub fn new(probs: &[f64]) -> Result<Self, ParamError> {
         Self::with_probs(probs)
     }
@@ -154,9 +153,8 @@ impl<T: Category> Categorical<T, f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `weights` is empty,
-    /// has the wrong length for `T`, has an entry that is negative or not finite
-    /// (`weights[i]`), or is all zero (`weights`).
+    /// [`ParamError`] when `weights` is empty, has the wrong length for `T`, has an entry that is
+    /// negative or not finite (`weights[i]`), or is all zero (`weights`).
     pub fn from_weights(weights: &[f64]) -> Result<Self, ParamError> {
         check_len::<T>("weights", weights.len())?;
         let mut max = 0.0f64;
@@ -189,9 +187,8 @@ impl<T: Category> Categorical<T, f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `logits` is empty, has
-    /// the wrong length for `T`, has an entry that is NaN or `+inf` (`logits[i]`), or has no
-    /// finite entry (`logits`).
+    /// [`ParamError`] when `logits` is empty, has the wrong length for `T`, has an entry that is
+    /// NaN or `+inf` (`logits[i]`), or has no finite entry (`logits`).
     pub fn from_logits(logits: &[f64]) -> Result<Self, ParamError> {
         check_len::<T>("logits", logits.len())?;
         let mut max = f64::NEG_INFINITY;
@@ -253,8 +250,8 @@ impl<T: Category, R: Real> Categorical<T, R> {
     /// Wraps probabilities already known to be valid.
     ///
     /// # Errors
-    /// [`ParamError`] should `T::from_index`
-    /// refuse an index it accepted in the checks (an inconsistent [`Category`] impl).
+    /// [`ParamError`] should `T::from_index` refuse an index it accepted in the checks (an
+    /// inconsistent [`Category`] impl).
     fn from_checked(probs: SmallVec<[R; 8]>) -> Result<Self, ParamError> {
         let last_nonzero = probs.iter().rposition(|p| p.to_f64() > 0.0).unwrap_or(0);
         let Some(last_value) = T::from_index(last_nonzero) else {

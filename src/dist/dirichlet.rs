@@ -133,9 +133,8 @@ impl Dirichlet<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when there are fewer than
-    /// two entries or their sum overflows (`concentration`), or an entry is not positive and
-    /// finite (`concentration[i]`).
+    /// [`ParamError`] when there are fewer than two entries or their sum overflows
+    /// (`concentration`), or an entry is not positive and finite (`concentration[i]`).
     pub fn new(concentration: &[f64]) -> Result<Self, ParamError> {
         Self::with_concentration(concentration)
     }
@@ -177,8 +176,7 @@ impl<R: Real> Dirichlet<R> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `k < 2` or `alpha` is not
-    /// positive and finite.
+    /// [`ParamError`] when `k < 2` or `alpha` is not positive and finite.
     pub fn symmetric(k: usize, alpha: f64) -> Result<Self, ParamError> {
         if k < 2 {
             return Err(invalid(

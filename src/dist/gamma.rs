@@ -41,9 +41,8 @@ impl Gamma<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `shape` (`shape`) or
-    /// `rate` (`rate`) is not positive and finite, or `rate` is so small that `1 / rate`
-    /// overflows (`rate`).
+    /// [`ParamError`] when `shape` (`shape`) or `rate` (`rate`) is not positive and finite, or
+    /// `rate` is so small that `1 / rate` overflows (`rate`).
     pub fn new(shape: f64, rate: f64) -> Result<Self, ParamError> {
         Self::with_params(shape, rate)
     }

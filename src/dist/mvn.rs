@@ -71,9 +71,8 @@ impl<const N: usize> MultivariateNormal<N, f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `mean` has a
-    /// non-finite entry (`mean`), or the covariance has a non-finite entry, is not
-    /// symmetric, or is not positive definite (`covariance`).
+    /// [`ParamError`] when `mean` has a non-finite entry (`mean`), or the covariance has a
+    /// non-finite entry, is not symmetric, or is not positive definite (`covariance`).
     pub fn new(mean: SVector<f64, N>, covariance: SMatrix<f64, N, N>) -> Result<Self, ParamError> {
         check_mean(&mean)?;
         let mut max_abs = 0.0f64;
@@ -155,9 +154,8 @@ impl<const N: usize, R: Real> MultivariateNormal<N, R> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `mean` has a
-    /// non-finite entry (`mean`), or `l` has a nonzero entry above the diagonal, a
-    /// non-finite entry, or a diagonal entry that is not positive (`scale_tril`).
+    /// [`ParamError`] when `mean` has a non-finite entry (`mean`), or `l` has a nonzero entry above
+    /// the diagonal, a non-finite entry, or a diagonal entry that is not positive (`scale_tril`).
     pub fn with_cholesky(mean: SVector<R, N>, l: SMatrix<R, N, N>) -> Result<Self, ParamError> {
         check_mean(&mean)?;
         for i in 0..N {

@@ -41,8 +41,8 @@ impl Normal<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `loc` is not finite
-    /// (`loc`) or `scale` is not positive and finite (`scale`).
+    /// [`ParamError`] when `loc` is not finite (`loc`) or `scale` is not positive and finite
+    /// (`scale`).
     pub fn new(loc: f64, scale: f64) -> Result<Self, ParamError> {
         Self::with_params(loc, scale)
     }

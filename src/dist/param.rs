@@ -31,8 +31,8 @@ impl<R: Real> Param<R> {
     /// A parameter starting at `init`, constrained to `support` (real, positive or an interval).
     ///
     /// # Errors
-    /// [`ParamError`] when `init` is not finite, lies outside the support, or the
-    /// support is a simplex (use a Dirichlet-prior site for a probability vector).
+    /// [`ParamError`] when `init` is not finite, lies outside the support, or the support is a
+    /// simplex (use a Dirichlet-prior site for a probability vector).
     pub fn new(init: f64, support: Support) -> Result<Self, ParamError> {
         let bad = |reason: String| ParamError {
             dist: "Param",

@@ -40,9 +40,8 @@ impl Uniform<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `low` is not finite
-    /// (`low`), `high` is not finite (`high`), `high <= low` (`high`), or `high - low`
-    /// overflows (`high`).
+    /// [`ParamError`] when `low` is not finite (`low`), `high` is not finite (`high`), `high <=
+    /// low` (`high`), or `high - low` overflows (`high`).
     pub fn new(low: f64, high: f64) -> Result<Self, ParamError> {
         Self::with_bounds(low, high)
     }

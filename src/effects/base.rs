@@ -26,47 +26,75 @@ pub struct Sampler<G, R: Real = f64> {
     pub(crate) joint: bool,
     /// The evidence site that ruled the last execution out, if any.
     pub(crate) zero_site: Option<&'static SiteInfo>,
-    /// The most sites one execution may visit ([`DEFAULT_MAX_SITES`] unless set): past it the
-    /// execution stops with [`Error::TooManySites`] rather than running on (at the first
-    /// indexed site past it, or at the end: [`check_sites`](Self::check_sites)).
-    pub(crate) max_sites: usize,
-    sites: usize,
+    /// The sites of this execution, against the limit ([`DEFAULT_MAX_SITES`] unless set).
+    pub(crate) visited: SiteCount,
 }
 
 /// The most sites one execution of a model may visit unless a query says otherwise (10⁶):
 /// a guard against a loop of sites that never ends.
 pub const DEFAULT_MAX_SITES: usize = 1_000_000;
 
-/// Counts one visit of `site` in the current execution against `max`: [`Error::TooManySites`]
-/// past it when the site is indexed. Every base runner calls it first.
+/// The sites one execution of a model has visited, against a limit: a guard against a loop of
+/// sites that never ends. Every base runner counts each visit first ([`visit`](Self::visit))
+/// and ends each execution with [`finish`](Self::finish).
 ///
 /// Only an indexed site can be visited without bound: a site in a loop must carry an index
 /// (`#[model]` requires it; a hand-written [`Model`](crate::effects::Model) must keep the same
 /// rule, see [`SiteInfo::indexed`]), and every other site is visited at most once per run of
-/// the model's body (a counterfactual runs it twice in one execution: still bounded). So the limit, which guards against a loop of sites that never ends, is checked
-/// at indexed sites as they are visited, and for the rest once the execution is over
-/// ([`sites_within`]). A check at every site would cost a return path per site, and with it
-/// values that now stay in registers (a third of the time of a run of four sites).
-#[inline(always)]
-pub(crate) fn count_site(sites: &mut usize, max: usize, site: &SiteInfo) -> Result<()> {
-    *sites += 1;
-    if site.indexed && *sites > max {
-        return Err(too_many_sites(max));
-    }
-    Ok(())
+/// the model's body (a counterfactual runs it twice in one execution: still bounded). So the
+/// limit is checked at indexed sites as they are visited, and for the rest once the execution
+/// is over. A check at every site would cost a return path per site (a third of the time of a
+/// run of four sites).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SiteCount {
+    visited: usize,
+    /// The limit.
+    pub(crate) max: usize,
 }
 
-/// After an execution that visited `sites` sites: [`Error::TooManySites`] when they were more
-/// than `max` (the rest of the check [`count_site`] leaves to the end of the execution).
-///
-/// # Errors
-/// As said.
-#[inline(always)]
-pub(crate) fn sites_within(sites: usize, max: usize) -> Result<()> {
-    if sites > max {
-        return Err(too_many_sites(max));
+impl SiteCount {
+    /// None visited yet, at most `max`.
+    pub(crate) const fn new(max: usize) -> Self {
+        SiteCount { visited: 0, max }
     }
-    Ok(())
+
+    /// Counts one visit of `site`: [`Error::TooManySites`] past the limit when the site is
+    /// indexed.
+    #[inline(always)]
+    pub(crate) fn visit(&mut self, site: &SiteInfo) -> Result<()> {
+        self.visited += 1;
+        if site.indexed {
+            return self.check();
+        }
+        Ok(())
+    }
+
+    /// [`Error::TooManySites`] when the execution visited more sites than the limit.
+    #[inline(always)]
+    pub(crate) fn check(&self) -> Result<()> {
+        if self.visited > self.max {
+            return Err(too_many_sites(self.max));
+        }
+        Ok(())
+    }
+
+    /// Starts a new execution.
+    #[inline]
+    pub(crate) fn reset(&mut self) {
+        self.visited = 0;
+    }
+
+    /// An execution's result with pruning taken out ([`survived`]), then the limit checked,
+    /// of a pruned execution too (the sites before the zero were visited).
+    ///
+    /// # Errors
+    /// The execution's errors other than pruning, then [`Error::TooManySites`].
+    #[inline(always)]
+    pub(crate) fn finish<T>(&self, result: Result<T>) -> Result<Option<T>> {
+        let out = survived(result)?;
+        self.check()?;
+        Ok(out)
+    }
 }
 
 #[cold]
@@ -84,8 +112,7 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
             log_joint: R::zero(),
             joint,
             zero_site: None,
-            max_sites: DEFAULT_MAX_SITES,
-            sites: 0,
+            visited: SiteCount::new(DEFAULT_MAX_SITES),
         }
     }
 
@@ -108,7 +135,7 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
     /// [`check_sites`](Self::check_sites) refuses it once it ends.
     #[must_use]
     pub fn with_max_sites(mut self, n: usize) -> Self {
-        self.max_sites = n;
+        self.visited.max = n;
         self
     }
 
@@ -121,7 +148,7 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
     /// [`Error::TooManySites`].
     #[inline]
     pub fn check_sites(&self) -> Result<()> {
-        sites_within(self.sites, self.max_sites)
+        self.visited.check()
     }
 
     /// Resets the weights for a new execution.
@@ -130,14 +157,14 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
         self.log_likelihood = R::zero();
         self.log_joint = R::zero();
         self.zero_site = None;
-        self.sites = 0;
+        self.visited.reset();
     }
 }
 
 impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        count_site(&mut self.sites, self.max_sites, msg.addr.site)?;
+        self.visited.visit(msg.addr.site)?;
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());
@@ -239,9 +266,8 @@ pub struct Enumerator<R: Real = f64> {
     pub(crate) log_joint: R,
     /// The evidence site that ruled the last path out, if any.
     pub(crate) zero_site: Option<&'static SiteInfo>,
-    /// The most sites one execution may visit (as the sampler's).
-    pub(crate) max_sites: usize,
-    sites: usize,
+    /// The sites of this execution, against the limit (as the sampler's).
+    pub(crate) visited: SiteCount,
     /// The executions [`next_path`](Self::next_path) has begun.
     executions: usize,
 }
@@ -260,8 +286,7 @@ impl<R: Real> Enumerator<R> {
             depth: 0,
             log_joint: R::zero(),
             zero_site: None,
-            max_sites: DEFAULT_MAX_SITES,
-            sites: 0,
+            visited: SiteCount::new(DEFAULT_MAX_SITES),
             executions: 0,
         }
     }
@@ -293,7 +318,7 @@ impl<R: Real> Enumerator<R> {
     /// At most `n` sites per execution ([`DEFAULT_MAX_SITES`] by default).
     #[must_use]
     pub fn with_max_sites(mut self, n: usize) -> Self {
-        self.max_sites = n;
+        self.visited.max = n;
         self
     }
 
@@ -303,7 +328,7 @@ impl<R: Real> Enumerator<R> {
     /// [`Error::TooManySites`].
     #[inline]
     pub fn check_sites(&self) -> Result<()> {
-        sites_within(self.sites, self.max_sites)
+        self.visited.check()
     }
 
     /// Prepares the next execution of the current path.
@@ -312,7 +337,7 @@ impl<R: Real> Enumerator<R> {
         self.depth = 0;
         self.log_joint = R::zero();
         self.zero_site = None;
-        self.sites = 0;
+        self.visited.reset();
     }
 
     /// Moves to the next path; `false` when every path has been visited.
@@ -332,7 +357,7 @@ impl<R: Real> Enumerator<R> {
 impl<R: Real> Handler<R> for Enumerator<R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        count_site(&mut self.sites, self.max_sites, msg.addr.site)?;
+        self.visited.visit(msg.addr.site)?;
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());

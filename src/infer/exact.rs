@@ -4,7 +4,6 @@ use std::fmt::Debug;
 
 use crate::effects::DEFAULT_MAX_SITES;
 use crate::effects::addr::RepeatCheck;
-use crate::effects::base::survived;
 use crate::effects::{Enumerator, Model};
 #[cfg(doc)]
 use crate::error::Error;
@@ -66,7 +65,7 @@ pub fn enumerate_with<M: Model<f64>>(
 ) -> Result<Exact<M::Output>> {
     let query = super::Query::begin(model)?;
     let mut e = Enumerator::<f64>::new();
-    e.max_sites = opts.max_sites;
+    e.visited.max = opts.max_sites;
     let per_execution = std::mem::size_of::<M::Output>()
         + std::mem::size_of::<f64>()
         + std::mem::size_of::<(u32, u32)>();
@@ -89,10 +88,7 @@ pub fn enumerate_with<M: Model<f64>>(
             only.as_deref(),
             &mut repeats,
         );
-        let result = survived(result)?;
-        // A pruned path too: the sites before the zero were visited.
-        e.check_sites()?;
-        match result {
+        match e.visited.finish(result)? {
             Some(out) => {
                 if e.log_joint > f64::NEG_INFINITY {
                     check_memory(

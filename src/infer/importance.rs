@@ -132,7 +132,7 @@ pub fn importance_with<M: Model<f64>>(
         SiteRng::seed_from_u64(derive_seed(opts.seed, crate::rng::keys::IMPORTANCE, 0)),
         false,
     );
-    sampler.max_sites = opts.max_sites;
+    sampler.visited.max = opts.max_sites;
     let mut outputs = Vec::with_capacity(n);
     let mut log_w = Vec::with_capacity(n);
     let mut records = Vec::new();
@@ -155,9 +155,10 @@ pub fn importance_with<M: Model<f64>>(
             only.as_deref(),
             &mut repeats,
         );
+        // `SiteCount::finish` spelt out: through it, `importance_5000_four_draws` measured
+        // 40.5–44.4 µs against 37.8–38.7 (the same steps, arranged by the compiler otherwise).
         let result = survived(result)?;
-        // A pruned run too: the sites before the zero were visited.
-        sampler.check_sites()?;
+        sampler.visited.check()?;
         match result {
             Some(out) => {
                 outputs.push(out);

@@ -20,7 +20,6 @@ pub use weighted::Record;
 
 use rand::SeedableRng;
 
-use crate::effects::base::survived;
 use crate::effects::{Model, ModelInfo, Sampler, Trace, TraceHandler, VisitLog, Visits};
 use crate::error::{Error, Result};
 use crate::rng::SiteRng;
@@ -37,9 +36,7 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
         let mut h = TraceHandler::new(&mut trace, &mut sampler);
         model.run_in(query.next_run(), &mut h)
     };
-    let out = survived(out)?;
-    sampler.check_sites()?;
-    let Some(out) = out else {
+    let Some(out) = sampler.visited.finish(out)? else {
         return Err(Error::ZeroEvidence {
             site: sampler.zero_site.map_or("(none)", |s| s.name).to_string(),
         });

@@ -17,7 +17,6 @@ use rand::RngExt;
 use smallvec::SmallVec;
 
 use crate::dist::{Distribution, Support};
-use crate::effects::base::survived;
 use crate::effects::visits::{Resolved, check_visited};
 use crate::effects::{
     Addr, ConditionHandler, Enumerator, Handler, Index, Model, Msg, SiteInfo, SiteKind, Visits,
@@ -234,10 +233,7 @@ fn record_log_lik<M: Model<Var>>(
             let mut h = ConditionHandler::new(record, sites, visits.next_run(), ph);
             model.run_in(query.next_run(), &mut h)
         };
-        let result = survived(result)?;
-        // A pruned path too: the sites before the zero were visited.
-        e.check_sites()?;
-        match result {
+        match e.visited.finish(result)? {
             Some(_) => paths.push(e.log_joint),
             None => zero_site = zero_site.or(e.zero_site),
         }

@@ -649,7 +649,8 @@ where
 {
     fn prepare(&mut self, model: &P, setup: &BoundSetup) -> Result<()> {
         self.policy.prepare(model, setup)?;
-        // A rollout holds at most K particles per level.
+        // Room for K particles per level, the most a rollout holds (`reserve` counts from
+        // the length).
         for v in [&mut self.cur_states, &mut self.next_states] {
             v.reserve(setup.scenarios.saturating_sub(v.len()));
         }

@@ -92,6 +92,17 @@ pub(crate) fn check_depth(depth: usize, what: &str) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// A planner needs a model with at least one action (`n` of them).
+pub(crate) fn check_actions(n: usize) -> Result<(), ConfigError> {
+    if n == 0 {
+        return Err(bad(
+            "num_actions",
+            "the model has no actions to plan over".into(),
+        ));
+    }
+    Ok(())
+}
+
 /// The default cap on the memory a search sets aside before its first trial (1 GiB).
 pub const DEFAULT_MEMORY_LIMIT: usize = 1 << 30;
 

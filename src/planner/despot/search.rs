@@ -8,7 +8,7 @@ use rand::RngExt;
 
 use crate::error::{Error, Result};
 use crate::planner::bounds::{BoundCtx, BoundSetup, LowerBound, UpperBound};
-use crate::planner::config::{Budget, CrossedBounds};
+use crate::planner::config::{Budget, CrossedBounds, check_actions};
 use crate::planner::despot::tree::{BeliefId, Tree};
 use crate::planner::despot::{Despot, SearchStats};
 use crate::pomdp::{ParticleBelief, Pomdp, legal_actions_into, legal_in_all};
@@ -46,12 +46,7 @@ where
                 ),
             });
         }
-        if model.num_actions() == 0 {
-            return Err(Error::InvalidConfig {
-                param: "num_actions",
-                reason: "the model has no actions to plan over".into(),
-            });
-        }
+        check_actions(model.num_actions())?;
         self.config.check_memory(std::mem::size_of::<P::State>())?;
         let setup = BoundSetup {
             scenarios: self.config.scenarios,

@@ -35,6 +35,7 @@ use rand::RngExt;
 
 use crate::error::{Error, Result};
 use crate::planner::bounds::{BoundSetup, LazyRng, ModelPolicy, RolloutPolicy};
+use crate::planner::config::check_actions;
 use crate::planner::step::checked_step;
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp, check_action, legal_actions_into};
 use crate::rng::{SiteRng, stream};
@@ -231,12 +232,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
             });
         }
         let n_actions = model.num_actions();
-        if n_actions == 0 {
-            return Err(Error::InvalidConfig {
-                param: "num_actions",
-                reason: "the model has no actions to plan over".into(),
-            });
-        }
+        check_actions(n_actions)?;
         // Rollouts run one particle each.
         let setup = BoundSetup {
             scenarios: 1,
