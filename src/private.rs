@@ -60,13 +60,13 @@ fn finish<R: Real, D: Distribution<R>>(msg: &mut Msg<'_, D, R>) -> Result<D::Val
     }
     match msg.value.take() {
         Some(v) => Ok(v),
-        None => Err(no_value(&msg.addr)),
+        None => Err(no_value(msg.addr)),
     }
 }
 
 #[cold]
 #[inline(never)]
-fn no_value(addr: &Addr) -> Error {
+fn no_value(addr: Addr) -> Error {
     Error::InvalidQuery(format!(
         "no handler gave site `{addr}` a value (a custom base handler must set `msg.value`)"
     ))

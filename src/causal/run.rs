@@ -52,7 +52,7 @@ fn cast<T: 'static, V: Clone + 'static>(t: &T) -> Option<V> {
 
 #[cold]
 #[inline(never)]
-fn wrong_type(role: &'static str, addr: &Addr, expected: &'static str, got: &'static str) -> Error {
+fn wrong_type(role: &'static str, addr: Addr, expected: &'static str, got: &'static str) -> Error {
     Error::WrongType {
         handler: role,
         site: addr.to_string(),
@@ -63,7 +63,7 @@ fn wrong_type(role: &'static str, addr: &Addr, expected: &'static str, got: &'st
 
 #[cold]
 #[inline(never)]
-fn duplicate(addr: &Addr) -> Error {
+fn duplicate(addr: Addr) -> Error {
     Error::DuplicateAddress {
         site: addr.to_string(),
     }
@@ -157,7 +157,7 @@ where
             Role::Other => return Ok(()),
         };
         if *seen {
-            return Err(duplicate(&msg.addr));
+            return Err(duplicate(msg.addr));
         }
         *seen = true;
         if role == Role::Action
@@ -166,7 +166,7 @@ where
             let Some(v) = cast::<A, D::Value>(&a) else {
                 return Err(wrong_type(
                     "the causal bridge (action)",
-                    &msg.addr,
+                    msg.addr,
                     D::Value::TYPE_NAME,
                     A::TYPE_NAME,
                 ));
@@ -199,7 +199,7 @@ where
                         Some(_) => Ok(()),
                         None => Err(wrong_type(
                             "the causal bridge (action)",
-                            &msg.addr,
+                            msg.addr,
                             D::Value::TYPE_NAME,
                             A::TYPE_NAME,
                         )),
@@ -215,7 +215,7 @@ where
                     let Some(v) = cast::<Z, D::Value>(z) else {
                         return Err(wrong_type(
                             "the causal bridge (observation)",
-                            &msg.addr,
+                            msg.addr,
                             D::Value::TYPE_NAME,
                             expected,
                         ));
@@ -228,7 +228,7 @@ where
                     Some(_) => Ok(()),
                     None => Err(wrong_type(
                         "the causal bridge (observation)",
-                        &msg.addr,
+                        msg.addr,
                         D::Value::TYPE_NAME,
                         expected,
                     )),
@@ -240,7 +240,7 @@ where
                     Some(_) => Ok(()),
                     None => Err(wrong_type(
                         "the causal bridge (reward)",
-                        &msg.addr,
+                        msg.addr,
                         D::Value::TYPE_NAME,
                         "f64",
                     )),

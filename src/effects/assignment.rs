@@ -76,7 +76,7 @@ impl Assignment {
         let v = &self.entries[i].1;
         match T::from_value(v) {
             Some(t) => Ok(t),
-            None => Err(wrong_type(handler, addr, T::TYPE_NAME, v)),
+            None => Err(wrong_type(handler, *addr, T::TYPE_NAME, v)),
         }
     }
 
@@ -125,7 +125,7 @@ impl Assignment {
 
 #[cold]
 #[inline(never)]
-fn wrong_type(handler: &'static str, addr: &Addr, expected: &'static str, got: &Value) -> Error {
+fn wrong_type(handler: &'static str, addr: Addr, expected: &'static str, got: &Value) -> Error {
     Error::WrongType {
         handler,
         site: addr.to_string(),

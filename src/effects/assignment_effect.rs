@@ -124,7 +124,7 @@ macro_rules! assignment_effect {
                 if self.log.mark(i) {
                     Ok(())
                 } else {
-                    Err($crate::effects::visits::visited_twice(addr))
+                    Err($crate::effects::visits::visited_twice(*addr))
                 }
             }
         }

@@ -4,7 +4,7 @@
 use smallvec::SmallVec;
 
 use crate::dist::Distribution;
-use crate::effects::{Handler, Msg, SiteInfo, ValueSource};
+use crate::effects::{Addr, Handler, Msg, SiteInfo, ValueSource};
 use crate::error::{Error, Result};
 use crate::real::Real;
 
@@ -237,7 +237,7 @@ pub(crate) fn score_given<D: Distribution<R>, R: Real>(
     if !raw_f.is_finite() {
         // +∞ (a density unbounded at the value: Beta or Dirichlet with a concentration
         // below 1 on the boundary) or NaN: no weight can be formed from it.
-        return Err(unbounded_density(msg));
+        return Err(unbounded_density(msg.addr, msg.dist.name()));
     }
     let lp = raw * msg.scale;
     msg.log_prob = lp;
@@ -246,10 +246,10 @@ pub(crate) fn score_given<D: Distribution<R>, R: Real>(
 
 #[cold]
 #[inline(never)]
-fn unbounded_density<D: Distribution<R>, R: Real>(msg: &Msg<'_, D, R>) -> Error {
+fn unbounded_density(addr: Addr, dist: &'static str) -> Error {
     Error::UnboundedDensity {
-        site: msg.addr.to_string(),
-        dist: msg.dist.name(),
+        site: addr.to_string(),
+        dist,
     }
 }
 

@@ -198,7 +198,7 @@ pub(crate) fn check_visited(
 /// [`Error::DuplicateAddress`]: an execution visited the address of an entry twice.
 #[cold]
 #[inline(never)]
-pub(crate) fn visited_twice(addr: &Addr) -> Error {
+pub(crate) fn visited_twice(addr: Addr) -> Error {
     Error::DuplicateAddress {
         site: addr.to_string(),
     }
