@@ -582,6 +582,20 @@ pub struct Sites {
     pub graph: &'static Graph,
 }
 
+/// The user's rollout action at `first` (a node's first particle), as the action index a
+/// [`Pomdp`](crate::pomdp::Pomdp) default action is: every bridge POMDP's default action.
+pub(super) fn rollout_index<P: CausalStep>(problem: &P, first: Option<&P::State>) -> Option<usize> {
+    first
+        .and_then(|s| problem.rollout_at(s))
+        .map(Category::index)
+}
+
+/// Whether the user's legality rule allows the action of index `a` in `s`; an index that names
+/// no action is left to the planner's range check.
+pub(super) fn legal_index<P: CausalStep>(problem: &P, s: &P::State, a: usize) -> bool {
+    P::Action::from_index(a).is_none_or(|act| problem.legal_at(s, act))
+}
+
 /// Everything the bridge needs from a causal problem: implemented by [`CausalProblem`] once
 /// its action, observation and reward are given. Users do not implement it; they name it in
 /// bounds (`impl CausalStep<State = Pos, Action = Action, Obs = Pos>`).

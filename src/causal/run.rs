@@ -184,7 +184,6 @@ where
     /// After the site is drawn (or scored): capture its value, or score a given observation.
     #[inline(always)]
     fn after<D: Distribution<f64>>(&mut self, msg: &Msg<'_, D, f64>, role: Role) -> Result<()> {
-        let value = || msg.intervention.as_ref().or(msg.value.as_ref());
         match role {
             Role::Other => Ok(()),
             Role::Action => match self.mode {
@@ -194,7 +193,7 @@ where
                 }
                 ActionMode::Set(_) => Ok(()),
                 ActionMode::Free => {
-                    self.reflex = value().and_then(cast::<D::Value, A>);
+                    self.reflex = msg.received().and_then(cast::<D::Value, A>);
                     match self.reflex {
                         Some(_) => Ok(()),
                         None => Err(wrong_type(
@@ -223,7 +222,7 @@ where
                     self.ll_obs = msg.dist.log_prob(&v);
                     return Ok(());
                 }
-                self.obs = value().and_then(cast::<D::Value, Z>);
+                self.obs = msg.received().and_then(cast::<D::Value, Z>);
                 match self.obs {
                     Some(_) => Ok(()),
                     None => Err(wrong_type(
@@ -235,7 +234,7 @@ where
                 }
             }
             Role::Reward => {
-                self.reward = value().and_then(cast::<D::Value, f64>);
+                self.reward = msg.received().and_then(cast::<D::Value, f64>);
                 match self.reward {
                     Some(_) => Ok(()),
                     None => Err(wrong_type(

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use rand::RngExt;
 
-use crate::causal::problem::{CausalStep, Sites};
+use crate::causal::problem::{CausalStep, Sites, legal_index, rollout_index};
 use crate::causal::run::{ActionMode, Ran, sample_step, sample_twin};
 use crate::causal::semantics::{Counterfactual, Markov, ReflexObs, ReflexState, Semantics};
 use crate::effects::base::survived;
@@ -148,6 +148,15 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
     /// `max_tries`) and ended the episode with the lowest reward.
     pub fn never_taken(&self) -> u64 {
         self.never_taken.load(Ordering::Relaxed)
+    }
+
+    /// The best worst action as far as a model whose rewards cannot be listed knows: any
+    /// action, at the lowest reward of the given range.
+    fn floor(&self) -> ValuedAction {
+        ValuedAction {
+            action: 0,
+            value: self.min_reward,
+        }
     }
 
     #[inline(always)]
@@ -347,21 +356,15 @@ impl<P: CausalStep, Sem: Markov> Pomdp for SampledPomdp<P, Sem> {
     }
 
     fn best_worst_action(&self) -> ValuedAction {
-        ValuedAction {
-            action: 0,
-            value: self.min_reward,
-        }
+        self.floor()
     }
 
     fn default_action(&self, states: &[Self::State], _rng: &mut SiteRng) -> Option<usize> {
-        states
-            .first()
-            .and_then(|s| self.problem.rollout_at(s))
-            .map(super::super::value::Category::index)
+        rollout_index(&self.problem, states.first())
     }
 
     fn legal(&self, s: &Self::State, a: usize) -> bool {
-        P::Action::from_index(a).is_none_or(|act| self.problem.legal_at(s, act))
+        legal_index(&self.problem, s, a)
     }
 
     fn state_upper_bound(&self, s: &Self::State) -> Option<f64> {
@@ -574,21 +577,15 @@ impl<P: CausalStep> Pomdp for SampledPomdp<P, Counterfactual> {
     }
 
     fn best_worst_action(&self) -> ValuedAction {
-        ValuedAction {
-            action: 0,
-            value: self.min_reward,
-        }
+        self.floor()
     }
 
     fn default_action(&self, states: &[Self::State], _rng: &mut SiteRng) -> Option<usize> {
-        states
-            .first()
-            .and_then(|s| self.problem.rollout_at(&s.state))
-            .map(super::super::value::Category::index)
+        rollout_index(&self.problem, states.first().map(|s| &s.state))
     }
 
     fn legal(&self, s: &Self::State, a: usize) -> bool {
-        P::Action::from_index(a).is_none_or(|act| self.problem.legal_at(&s.state, act))
+        legal_index(&self.problem, &s.state, a)
     }
 
     fn state_upper_bound(&self, s: &Self::State) -> Option<f64> {

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use ahash::AHashMap;
 use rand::RngExt;
 
-use crate::causal::problem::{CausalStep, Sites};
+use crate::causal::problem::{CausalStep, Sites, legal_index, rollout_index};
 use crate::causal::run::{ActionMode, StepModel, StepOutcome, StepQuery};
 use crate::causal::semantics::{Counterfactual, Kind, Markov, ReflexObs, ReflexState, Semantics};
 use crate::error::{Error, Result};
@@ -719,14 +719,11 @@ impl<P: Tabular, Sem: Markov> Pomdp for TabulatedPomdp<P, Sem> {
     }
 
     fn default_action(&self, states: &[Self::State], _rng: &mut SiteRng) -> Option<usize> {
-        states
-            .first()
-            .and_then(|s| self.problem.rollout_at(s))
-            .map(super::super::value::Category::index)
+        rollout_index(&self.problem, states.first())
     }
 
     fn legal(&self, s: &Self::State, a: usize) -> bool {
-        P::Action::from_index(a).is_none_or(|act| self.problem.legal_at(s, act))
+        legal_index(&self.problem, s, a)
     }
 
     fn state_upper_bound(&self, s: &Self::State) -> Option<f64> {
@@ -964,14 +961,11 @@ impl<P: Tabular> Pomdp for TabulatedPomdp<P, Counterfactual> {
     }
 
     fn default_action(&self, states: &[Self::State], _rng: &mut SiteRng) -> Option<usize> {
-        states
-            .first()
-            .and_then(|s| self.problem.rollout_at(&s.state))
-            .map(super::super::value::Category::index)
+        rollout_index(&self.problem, states.first().map(|s| &s.state))
     }
 
     fn legal(&self, s: &Self::State, a: usize) -> bool {
-        P::Action::from_index(a).is_none_or(|act| self.problem.legal_at(&s.state, act))
+        legal_index(&self.problem, &s.state, a)
     }
 
     fn state_upper_bound(&self, s: &Self::State) -> Option<f64> {

@@ -86,6 +86,12 @@ impl<'a, D: Distribution<R>, R: Real> Msg<'a, D, R> {
         self.source = source;
     }
 
+    /// The value the model receives: the intervention if set, else the factual value.
+    #[inline]
+    pub fn received(&self) -> Option<&D::Value> {
+        self.intervention.as_ref().or(self.value.as_ref())
+    }
+
     /// Whether this visit is intervened on and has no factual evidence: the base runner then
     /// neither draws nor scores a factual value.
     #[inline]

@@ -137,9 +137,8 @@ impl<R: Real, H: Handler<R>> Handler<R> for Abduct<'_, H> {
             .iter()
             .any(|s| std::ptr::eq(*s, msg.addr.site))
         {
-            let v = match (&msg.intervention, &msg.value) {
-                (Some(v), _) | (None, Some(v)) => v.to_value(),
-                _ => return Ok(()),
+            let Some(v) = msg.received().map(SiteValue::to_value) else {
+                return Ok(());
             };
             self.values.push((msg.addr, v));
         }

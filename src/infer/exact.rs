@@ -8,10 +8,10 @@ use crate::effects::{Enumerator, Model};
 #[cfg(doc)]
 use crate::error::Error;
 use crate::error::Result;
+use crate::infer::Table;
 use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
 use crate::infer::weighted::{Record, Weighted, ZeroSites, run_recorded};
-use crate::infer::{Row, Table};
-use crate::value::{IntoValue, SiteValue, Value};
+use crate::value::{IntoValue, SiteValue};
 
 /// Options of [`enumerate_with`].
 #[derive(Clone, Debug)]
@@ -208,18 +208,6 @@ impl<O: Ord + Clone> Exact<O> {
 impl<O: Ord + Clone + Debug> Exact<O> {
     /// The distribution of the output as a table (labels are the outputs' `Debug` form).
     pub fn output_table(&self) -> Table {
-        let rows = self
-            .inner
-            .distribution()
-            .into_iter()
-            .enumerate()
-            .map(|(i, (o, p, _))| Row {
-                value: Value::Int(i as i128),
-                label: format!("{o:?}"),
-                prob: p,
-                std_error: None,
-            })
-            .collect();
-        Table::new("P(output)", rows)
+        self.inner.output_table(false)
     }
 }

@@ -9,11 +9,11 @@ use crate::effects::addr::RepeatCheck;
 use crate::effects::base::survived;
 use crate::effects::{Model, Sampler};
 use crate::error::{Error, Result};
+use crate::infer::Table;
 use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
 use crate::infer::weighted::{Record, Weighted, ZeroSites, run_recorded};
-use crate::infer::{Row, Table};
 use crate::rng::{SiteRng, derive_seed};
-use crate::value::{IntoValue, SiteValue, Value};
+use crate::value::{IntoValue, SiteValue};
 
 /// A probability or expectation estimated by sampling, with its standard error.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -307,18 +307,6 @@ impl<O: Ord + Clone> Particles<O> {
 impl<O: Ord + Clone + Debug> Particles<O> {
     /// The estimated distribution of the output as a table with standard errors.
     pub fn output_table(&self) -> Table {
-        let rows = self
-            .inner
-            .distribution()
-            .into_iter()
-            .enumerate()
-            .map(|(i, (o, p, se))| Row {
-                value: Value::Int(i as i128),
-                label: format!("{o:?}"),
-                prob: p,
-                std_error: Some(se),
-            })
-            .collect();
-        Table::new("P(output)", rows)
+        self.inner.output_table(true)
     }
 }

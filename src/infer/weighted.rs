@@ -91,9 +91,8 @@ impl<R: Real, H: Handler<R>> Handler<R> for Recorder<'_, H> {
         {
             return Ok(());
         }
-        let v = match (&msg.intervention, &msg.value) {
-            (Some(v), _) | (None, Some(v)) => v.to_value(),
-            _ => return Ok(()),
+        let Some(v) = msg.received().map(SiteValue::to_value) else {
+            return Ok(());
         };
         if msg.addr.site.indexed
             && self
@@ -459,6 +458,25 @@ impl<O: Ord + Clone> Weighted<O> {
                 (o.clone(), p, se)
             })
             .collect()
+    }
+}
+
+impl<O: Ord + Clone + std::fmt::Debug> Weighted<O> {
+    /// The distribution of the output as a table, labelled by the outputs' `Debug` form, with
+    /// standard errors when `with_se` (sampled answers; an exact one has none).
+    pub(super) fn output_table(&self, with_se: bool) -> Table {
+        let rows = self
+            .distribution()
+            .into_iter()
+            .enumerate()
+            .map(|(i, (o, p, se))| Row {
+                value: Value::Int(i as i128),
+                label: format!("{o:?}"),
+                prob: p,
+                std_error: with_se.then_some(se),
+            })
+            .collect();
+        Table::new("P(output)", rows)
     }
 }
 

@@ -26,6 +26,7 @@ use rand::RngExt;
 use crate::error::{Error, Result};
 use crate::planner::scenarios::ScenarioStreams;
 use crate::planner::step::ParticleStepper;
+use crate::pomdp::model::forever;
 use crate::pomdp::{FinitePomdp, MdpSolution, Pomdp, ValuedAction};
 use crate::rng::{SiteRng, derive_seed, stream};
 
@@ -299,7 +300,7 @@ impl<P: Pomdp> LowerBound<P> for TrivialLowerBound {
         let b = model.best_worst_action();
         Ok(ValuedAction {
             action: b.action,
-            value: ctx.weight * states.len() as f64 * b.value / (1.0 - ctx.discount),
+            value: ctx.weight * states.len() as f64 * forever(b.value, ctx.discount),
         })
     }
 }
@@ -316,7 +317,7 @@ impl<P: Pomdp> UpperBound<P> for TrivialUpperBound {
         _ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<f64> {
-        Ok(ctx.weight * states.len() as f64 * model.max_reward() / (1.0 - ctx.discount))
+        Ok(ctx.weight * states.len() as f64 * forever(model.max_reward(), ctx.discount))
     }
 }
 
@@ -333,7 +334,7 @@ impl<P: Pomdp> UpperBound<P> for ModelUpperBound {
         _ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<f64> {
-        let trivial = model.max_reward() / (1.0 - ctx.discount);
+        let trivial = forever(model.max_reward(), ctx.discount);
         let sum: f64 = states
             .iter()
             .map(|s| model.state_upper_bound(s).unwrap_or(trivial))
@@ -667,7 +668,7 @@ where
         ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<ValuedAction> {
-        let floor = model.best_worst_action().value / (1.0 - ctx.discount);
+        let floor = forever(model.best_worst_action().value, ctx.discount);
         let w = ctx.weight;
         self.cur_states.clear();
         self.cur_states.extend_from_slice(states);

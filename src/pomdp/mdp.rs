@@ -82,7 +82,7 @@ pub fn solve_mdp<P: FinitePomdp>(model: &P, tol: f64, max_iter: usize) -> Result
             offsets.push(crate::cast::id32(succ.len()));
         }
     }
-    let top = model.max_reward() / (1.0 - discount);
+    let top = crate::pomdp::model::forever(model.max_reward(), discount);
     let mut values = vec![top.max(0.0); n];
     let mut policy = vec![0u32; n];
     let na = actions.len();

@@ -216,6 +216,13 @@ pub fn legal_actions_into<P: Pomdp + ?Sized>(model: &P, states: &[P::State], out
     }
 }
 
+/// The discounted return of the reward `r` at every step forever, r / (1 − γ): the value of
+/// one particle under the trivial bounds.
+#[inline]
+pub(crate) fn forever(r: f64, discount: f64) -> f64 {
+    r / (1.0 - discount)
+}
+
 /// Checks an action index against `model.num_actions()`.
 ///
 /// # Errors
