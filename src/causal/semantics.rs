@@ -46,8 +46,8 @@ pub struct Observational;
 /// would take, drawn from the SCM), then chooses `a`; the step is the counterfactual "had I
 /// done `a`, given that my reflex was `a′`" (Zhang & Bareinboim), by a twin-world SCM that
 /// shares every site the action cannot affect (see
-/// [`CausalProblem::exogenous`](crate::causal::CausalProblem::exogenous)). The reflex is part of the planner's state and observation
-/// ([`ReflexState`], [`ReflexObs`]).
+/// [`CausalProblem::exogenous`](crate::causal::CausalProblem::exogenous)). The reflex is part
+/// of the planner's state and observation ([`ReflexState`], [`ReflexObs`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Counterfactual;
 

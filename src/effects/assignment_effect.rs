@@ -120,7 +120,11 @@ macro_rules! assignment_effect {
             ///
             /// [`DuplicateAddress`]: $crate::error::Error::DuplicateAddress
             #[inline(always)]
-            fn mark_used(&self, i: usize, addr: &$crate::effects::Addr) -> $crate::error::Result<()> {
+            fn mark_used(
+                &self,
+                i: usize,
+                addr: &$crate::effects::Addr,
+            ) -> $crate::error::Result<()> {
                 if self.log.mark(i) {
                     Ok(())
                 } else {

@@ -66,9 +66,10 @@
 //! but its arena is kept; only expanded belief nodes store their particles (a new child's
 //! particles live in a scratch buffer while its bounds are computed and are re-derived from
 //! its parent's, exactly, if it is expanded), so memory grows with trials rather than with the
-//! nodes created; the streams of deep levels are derived when used, not tabulated (at most 16 MiB of
-//! them per search, whatever K and D); bounds that return NaN or ±∞ are errors ([`Error::NonFiniteBound`]),
-//! as is a model step with a non-finite reward ([`Error::NonFiniteReward`]).
+//! nodes created; the streams of deep levels are derived when used, not tabulated (at most 16
+//! MiB of them per search, whatever K and D); bounds that return NaN or ±∞ are errors
+//! ([`Error::NonFiniteBound`]), as is a model step with a non-finite reward
+//! ([`Error::NonFiniteReward`]).
 //!
 //! [`Error::NonFiniteBound`]: crate::Error::NonFiniteBound
 //! [`Error::NonFiniteReward`]: crate::Error::NonFiniteReward

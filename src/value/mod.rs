@@ -1,10 +1,11 @@
 //! Typed site values and their type-erased form.
 //!
 //! A model sees typed values (`usize`, `f64`, `bool`, a user enum, a user struct, a vector);
-//! traces, handlers' data and tables hold the type-erased [`Value`]. [`SiteValue`] converts between the two and
-//! is how a value of the wrong type is caught: conditioning an `Action` site with an `f64` is an
-//! [`Error::WrongType`](crate::Error::WrongType), not silence. `#[derive(Category)]` makes an
-//! enum a site value, `#[derive(SiteValue)]` a struct (see [`Packed`]).
+//! traces, handlers' data and tables hold the type-erased [`Value`]. [`SiteValue`] converts
+//! between the two and is how a value of the wrong type is caught: conditioning an `Action`
+//! site with an `f64` is an [`Error::WrongType`](crate::Error::WrongType), not silence.
+//! `#[derive(Category)]` makes an enum a site value, `#[derive(SiteValue)]` a struct (see
+//! [`Packed`]).
 
 mod packed;
 

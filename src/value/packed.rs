@@ -3,8 +3,8 @@
 //! `u128` ([`Value::Record`](super::Value::Record)).
 //!
 //! `#[derive(SiteValue)]` on a struct of integers, booleans, reals, categories and other derived
-//! structs implements [`Packed`] and [`SiteValue`](super::SiteValue) for it; the fields may take at most 128 bits
-//! together (a compile-time check).
+//! structs implements [`Packed`] and [`SiteValue`](super::SiteValue) for it; the fields may
+//! take at most 128 bits together (a compile-time check).
 //!
 //! ```
 //! use cardespot::prelude::*;

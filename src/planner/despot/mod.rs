@@ -53,7 +53,8 @@ pub struct SearchStats {
     /// the regularisation λ), and was raised to it as the C++ code does. A few are normal with
     /// sampled scenarios (a lucky rollout can beat an expected bound); at the root, or in most
     /// nodes, they say the upper bound is not one, and the search is then only the default
-    /// policy. [`CrossedBounds::Refuse`](crate::planner::CrossedBounds::Refuse) makes the first one an error instead.
+    /// policy. [`CrossedBounds::Refuse`](crate::planner::CrossedBounds::Refuse) makes the
+    /// first one an error instead.
     pub bounds_crossed: usize,
 }
 
