@@ -91,8 +91,11 @@ impl<R: Real, H: Handler<R>> Handler<R> for Recorder<'_, H> {
         {
             return Ok(());
         }
-        let Some(v) = msg.received().map(SiteValue::to_value) else {
-            return Ok(());
+        // `Msg::received` spelt out: through it, the unrecorded `importance_5000_see_up`
+        // measured 139.5–140.7 µs against 130.4–134.4 (the same loop, laid out otherwise).
+        let v = match (&msg.intervention, &msg.value) {
+            (Some(v), _) | (None, Some(v)) => v.to_value(),
+            _ => return Ok(()),
         };
         if msg.addr.site.indexed
             && self
