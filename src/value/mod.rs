@@ -230,6 +230,43 @@ impl SiteValue for i64 {
     }
 }
 
+/// `SiteValue` (and, for the unsigned ones, `Category` with no fixed count, as `usize`) for
+/// the narrower integers: a sensor reading or a level is naturally a `u8`. A value out of the
+/// type's range is a wrong-type error at the site, never a wrapped number.
+macro_rules! small_int_site_value {
+    ($($t:ty),*) => {$(
+        impl SiteValue for $t {
+            const TYPE_NAME: &'static str = stringify!($t);
+            fn to_value(&self) -> Value {
+                Value::Int(i128::from(*self))
+            }
+            fn from_value(value: &Value) -> Option<Self> {
+                match value {
+                    Value::Int(i) => <$t>::try_from(*i).ok(),
+                    _ => None,
+                }
+            }
+        }
+    )*};
+}
+small_int_site_value!(u8, u16, u32, i8, i16, i32);
+
+macro_rules! small_uint_category {
+    ($($t:ty),*) => {$(
+        impl Category for $t {
+            const COUNT: Option<usize> = None;
+            fn index(self) -> usize {
+                // Lossless: the type is at most 32 bits wide, usize at least 32.
+                self as usize
+            }
+            fn from_index(i: usize) -> Option<Self> {
+                <$t>::try_from(i).ok()
+            }
+        }
+    )*};
+}
+small_uint_category!(u8, u16, u32);
+
 impl SiteValue for bool {
     const TYPE_NAME: &'static str = "bool";
     fn to_value(&self) -> Value {
@@ -312,11 +349,5 @@ impl<T: SiteValue> IntoValue for T {
 impl IntoValue for Value {
     fn into_value(self) -> Value {
         self
-    }
-}
-
-impl IntoValue for i32 {
-    fn into_value(self) -> Value {
-        Value::Int(i128::from(self))
     }
 }
