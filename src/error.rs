@@ -49,7 +49,9 @@ pub enum Error {
         visited: String,
     },
     /// A value of the wrong type was given for a site.
-    #[error("site `{site}` holds values of type `{expected}`, but {handler} gave a `{got}`")]
+    #[error(
+        "site `{site}` holds values of type `{expected}`, but {handler} gave a value of type `{got}`"
+    )]
     WrongType {
         /// The handler that gave the value.
         handler: &'static str,

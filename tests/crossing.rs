@@ -255,7 +255,13 @@ fn errors_name_what_is_wrong() {
         .sampled()
         .unwrap();
     let e = narrow.step(&1.0, 0, &mut stream(0, 0, 0)).unwrap_err();
-    assert!(e.to_string().contains("reward_range"), "{e}");
+    let text = e.to_string();
+    // It names the range, the state and the action (not an `Option`'s `Debug`).
+    assert!(
+        text.contains("reward_range") && text.contains("from 1.0"),
+        "{e}"
+    );
+    assert!(!text.contains("Some("), "{e}");
     // Misspelt sites, a missing discount, a terminal start.
     let e = CausalProblem::new(|s: &f64| brittle(*s))
         .action::<Move>("act")

@@ -40,6 +40,32 @@ fn same_seed_same_tree() {
 }
 
 #[test]
+fn a_clone_searches_as_the_planner_it_was_cloned_from() {
+    let tag = Tag::new();
+    let cfg = DespotConfig {
+        scenarios: 100,
+        budget: Budget::Trials(20),
+        ..DespotConfig::default()
+    };
+    let b = tag.bounds().unwrap();
+    let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
+    let fresh = Despot::new(cfg, b.lower.clone(), b.upper.clone()).unwrap();
+    // A clone of an unused planner, and a clone of one that has searched: both search as the
+    // original does.
+    let mut p = fresh.clone();
+    let s1 = strip(p.search(&tag, &belief, 5).unwrap());
+    let n1: Vec<_> = p.nodes().collect();
+    let mut used = fresh;
+    used.search(&tag, &belief, 99).unwrap();
+    let mut q = used.clone();
+    let s2 = strip(q.search(&tag, &belief, 5).unwrap());
+    let n2: Vec<_> = q.nodes().collect();
+    assert_eq!(s1, s2);
+    assert_eq!(n1, n2);
+    assert_eq!(strip(used.search(&tag, &belief, 5).unwrap()), s1);
+}
+
+#[test]
 fn evaluation_is_thread_count_independent() {
     let rs = RockSample::new(4, 4).unwrap();
     let cfg = DespotConfig {

@@ -100,14 +100,10 @@ where
     M: FinitePomdp<Obs = W::Obs>,
 {
     let t0 = Instant::now();
-    let eval = evaluate_in(
-        world,
-        model,
-        || planner(model, args.trials).expect("valid configuration"),
-        ExactUpdater::new,
-        cfg,
-    )?
-    .without_states();
+    // Built once (its errors returned here), copied into each episode.
+    let despot = planner(model, args.trials)?;
+    let eval =
+        evaluate_in(world, model, || despot.clone(), ExactUpdater::new, cfg)?.without_states();
     let t_mc = t0.elapsed();
     let t1 = Instant::now();
     let exact = exact::planner_value(
@@ -260,10 +256,11 @@ fn main() -> Result<()> {
     // particle filter (weighted by the monitor site's likelihood).
     let car_sampled = problem.interventional().sampled()?;
     let t2 = Instant::now();
+    let despot = planner_sampled(&car_sampled, args.trials)?;
     let pf = evaluate_in(
         &car,
         &car_sampled,
-        || planner_sampled(&car_sampled, args.trials).expect("valid configuration"),
+        || despot.clone(),
         || ParticleFilter::new(2_000),
         &cfg,
     )?

@@ -109,7 +109,7 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
                 None,
                 &mut rng,
             ))? {
-                model.check_reward(ran.reward, a)?;
+                model.check_reward(s0, ran.reward, a)?;
                 model.placeholder = model.placeholder.or(ran.obs);
             }
         }
@@ -160,31 +160,29 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
     }
 
     #[inline(always)]
-    fn check_reward(&self, r: f64, a: usize) -> Result<()> {
+    fn check_reward(&self, s: &P::State, r: f64, a: usize) -> Result<()> {
         if r >= self.min_reward && r <= self.max_reward {
             return Ok(());
         }
-        self.bad_reward(r, a)
+        self.bad_reward(s, r, a)
     }
 
     #[cold]
-    fn bad_reward(&self, r: f64, a: usize) -> Result<()> {
+    fn bad_reward(&self, s: &P::State, r: f64, a: usize) -> Result<()> {
+        let act = P::Action::from_index(a).map_or_else(|| "?".to_string(), |x| format!("{x:?}"));
         if !r.is_finite() {
             return Err(Error::InvalidQuery(format!(
-                "a step with action {a} ({:?}) returned reward {r}: every reward must be a \
-                 finite number; check the reward",
-                P::Action::from_index(a)
+                "the step from {s:?} with action {a} ({act}) returned reward {r}: every reward \
+                 must be a finite number; check the reward"
             )));
         }
         if r < self.min_reward || r > self.max_reward {
             return Err(Error::InvalidConfig {
                 param: "reward_range",
                 reason: format!(
-                    "a step with action {a} ({:?}) returned reward {r}, outside the declared \
-                     range [{}, {}]: widen `.reward_range(min, max)`",
-                    P::Action::from_index(a),
-                    self.min_reward,
-                    self.max_reward
+                    "the step from {s:?} with action {a} ({act}) returned reward {r}, outside \
+                     the declared range [{}, {}]: widen `.reward_range(min, max)`",
+                    self.min_reward, self.max_reward
                 ),
             });
         }
@@ -308,7 +306,7 @@ impl<P: CausalStep, Sem: Markov> Pomdp for SampledPomdp<P, Sem> {
                 terminal: true,
             });
         };
-        self.check_reward(ran.reward, a)?;
+        self.check_reward(s, ran.reward, a)?;
         let Some(obs) = ran.obs else {
             return Err(Error::InvalidQuery(
                 "the step produced no observation".into(),
@@ -456,7 +454,7 @@ impl<P: CausalStep> Pomdp for SampledPomdp<P, Counterfactual> {
                 terminal: true,
             });
         };
-        self.check_reward(ran.reward, a)?;
+        self.check_reward(&s.state, ran.reward, a)?;
         let next_reflex = if ran.terminal {
             None
         } else {

@@ -573,6 +573,12 @@ where
 /// meet the same world randomness episode by episode and can be compared pairwise
 /// ([`Evaluation::paired_difference`]).
 ///
+/// `make_planner` is called once per episode. A planner whose constructor can fail is best
+/// built once, outside, with `?`, and copied: `|| planner.clone()` ([`Despot`] is `Clone`
+/// when its bounds are).
+///
+/// [`Despot`]: crate::planner::Despot
+///
 /// # Errors
 /// As [`evaluate_seeds`].
 pub fn evaluate_in<W, P, Pl, U, FP, FU>(

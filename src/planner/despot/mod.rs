@@ -116,6 +116,36 @@ pub struct Despot<P: Pomdp, L, U> {
     crossed: usize,
 }
 
+/// A copy of the planner with its bounds, configuration and scratch space (the model need not
+/// be `Clone`): build one planner with `?` and hand copies to
+/// [`evaluate_in`](crate::pomdp::evaluate_in)'s `|| planner.clone()`, so that no constructor
+/// error has to be unwrapped inside the closure.
+impl<P: Pomdp, L: Clone, U: Clone> Clone for Despot<P, L, U> {
+    fn clone(&self) -> Self {
+        Despot {
+            config: self.config,
+            lower: self.lower.clone(),
+            upper: self.upper.clone(),
+            tree: self.tree.clone(),
+            states: self.states.clone(),
+            ids: self.ids.clone(),
+            sample: self.sample.clone(),
+            stepper: self.stepper.clone(),
+            child_states: self.child_states.clone(),
+            child_ids: self.child_ids.clone(),
+            legal: self.legal.clone(),
+            discounts: self.discounts.clone(),
+            discount: self.discount,
+            streams: self.streams.clone(),
+            seed: self.seed,
+            policy_seed: self.policy_seed,
+            deadline: self.deadline,
+            last: self.last,
+            crossed: self.crossed,
+        }
+    }
+}
+
 impl<P, L, U> Despot<P, L, U>
 where
     P: Pomdp,
