@@ -70,8 +70,8 @@ mod tabulated;
 
 pub use problem::{
     CausalProblem, CausalStep, NeverTerminal, NoObservation, NoReward, NoRollout, NoUpperBound,
-    Observation, ObservationSite, ObserveWith, Reward, RewardSite, RewardWith, RolloutHook,
-    RolloutWith, Sites, Terminal, TerminalWith, UpperBoundHook, UpperBoundWith,
+    Observation, ObservationSite, ObservationValue, ObserveWith, Reward, RewardSite, RewardWith,
+    RolloutHook, RolloutWith, Sites, Terminal, TerminalWith, UpperBoundHook, UpperBoundWith,
 };
 pub use sampled::{DEFAULT_MAX_TRIES, SampledPomdp};
 pub use semantics::{

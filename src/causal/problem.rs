@@ -129,6 +129,22 @@ pub struct RewardSite {
 #[derive(Clone, Copy, Debug)]
 pub struct TerminalWith<G>(G);
 
+/// What the value of an observation site must be: a site value that planners can group
+/// particles by (equal readings share a branch of the tree). Implemented for every type that
+/// qualifies; it exists so that [`CausalProblem::observation`] refuses any other type where
+/// it is named.
+#[diagnostic::on_unimplemented(
+    message = "`{Self}` cannot be the value of an observation site",
+    label = "planners group particles by equal observations",
+    note = "an observation site's values must be `SiteValue + Copy + Eq + Hash + Debug`: a \
+            `bool`, an integer (`u8`, `usize`, ...), a `#[derive(Category)]` enum or a \
+            `#[derive(SiteValue)]` struct of those; not `f64`, whose readings planners could not \
+            group: discretise a continuous reading in the model and observe that site"
+)]
+pub trait ObservationValue: SiteValue + Copy + Eq + Hash + Debug + Send + Sync + 'static {}
+
+impl<Z: SiteValue + Copy + Eq + Hash + Debug + Send + Sync + 'static> ObservationValue for Z {}
+
 /// How a problem's observation is made.
 #[diagnostic::on_unimplemented(
     message = "`{Self}` is not an observation of this causal problem",
@@ -352,7 +368,7 @@ impl<S, A, F, O, R, T, U, G> CausalProblem<S, A, F, O, R, T, U, G> {
     /// The observation is the value of the site `name` of the step (of type `Z`): its
     /// likelihood, under the chosen semantics, is what beliefs are updated with. The site must
     /// be visited in every run of the step.
-    pub fn observation<Z>(
+    pub fn observation<Z: ObservationValue>(
         self,
         name: &str,
     ) -> CausalProblem<S, A, F, ObservationSite<Z>, R, T, U, G> {
