@@ -19,7 +19,7 @@ use cardespot::causal::{
     CausalStep, Counterfactual, Interventional, Observational, TabulatedPomdp,
 };
 use cardespot::planner::{
-    Budget, DefaultPolicyLowerBound, Despot, DespotConfig, MdpUpperBound, RandomPolicy,
+    Budget, DefaultBoundsDespot, DefaultPolicyLowerBound, Despot, DespotConfig, RandomPolicy,
     TrivialUpperBound,
 };
 use cardespot::pomdp::exact::{self, BeliefSolver};
@@ -51,12 +51,6 @@ struct Args {
 /// The longest episode: the watch (a search of this depth sees the handover).
 const HORIZON: usize = model::WATCH as usize;
 
-type Planner<M> = Despot<
-    M,
-    DefaultPolicyLowerBound<RandomPolicy, <M as Pomdp>::State, <M as Pomdp>::Obs>,
-    MdpUpperBound,
->;
-
 /// K = 500, a depth past the handover, λ = 0.01, a fixed number of trials.
 fn config(trials: u64) -> DespotConfig {
     DespotConfig {
@@ -68,13 +62,9 @@ fn config(trials: u64) -> DespotConfig {
     }
 }
 
-fn planner<M: FinitePomdp>(m: &M, trials: u64) -> Result<Planner<M>> {
-    Despot::for_model(
-        m,
-        config(trials),
-        DefaultPolicyLowerBound::new(RandomPolicy),
-        MdpUpperBound::new(m)?,
-    )
+/// AR-DESPOT for a tabulated model: random rollouts, the MDP's values above.
+fn planner<M: FinitePomdp>(m: &M, trials: u64) -> Result<DefaultBoundsDespot<M>> {
+    Despot::with_default_bounds(m, config(trials))
 }
 
 /// One row of the table.

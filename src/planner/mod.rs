@@ -89,7 +89,7 @@ pub use bounds::{
     TrivialUpperBound, UpperBound, check_bound_discount,
 };
 pub use config::{Budget, CrossedBounds, DEFAULT_MEMORY_LIMIT, DespotConfig, MAX_DEPTH};
-pub use despot::{Despot, NodeView, SearchStats};
+pub use despot::{DefaultBoundsDespot, Despot, NodeView, SearchStats};
 pub use pomcp::{
     Exploration, MAX_OWN_PARTICLES, MAX_REINVIGORATION_STEPS, Pomcp, PomcpConfig, PomcpStats,
     RootBelief,

@@ -13,11 +13,13 @@ use std::time::{Duration, Instant};
 pub use inspect::NodeView;
 
 use crate::error::Result;
-use crate::planner::bounds::{LowerBound, UpperBound};
+use crate::planner::bounds::{
+    DefaultPolicyLowerBound, LowerBound, MdpUpperBound, RandomPolicy, UpperBound,
+};
 use crate::planner::config::DespotConfig;
 use crate::planner::scenarios::ScenarioStreams;
 use crate::planner::step::ParticleStepper;
-use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp};
+use crate::pomdp::{FinitePomdp, ParticleBelief, PlanInfo, Planner, Pomdp};
 use crate::rng::derive_seed;
 use tree::Tree;
 
@@ -215,6 +217,50 @@ where
     /// The statistics of the last search.
     pub fn last_stats(&self) -> Option<&SearchStats> {
         self.last.as_ref()
+    }
+}
+
+/// A [`Despot`] with the bounds a finite model can have without writing any: rollouts of
+/// uniformly random legal actions below, the values of the fully observable MDP above
+/// ([`Despot::with_default_bounds`]). Spelt out, the type a function returning such a planner
+/// names.
+pub type DefaultBoundsDespot<P> = Despot<
+    P,
+    DefaultPolicyLowerBound<RandomPolicy, <P as Pomdp>::State, <P as Pomdp>::Obs>,
+    MdpUpperBound,
+>;
+
+impl<P: FinitePomdp> DefaultBoundsDespot<P> {
+    /// A planner for `model` with random rollouts below and the MDP's values above (solved at
+    /// the model's discount), checked against the model as [`for_model`](Self::for_model)
+    /// does. Problem-specific bounds (a better rollout policy, a tighter upper bound) usually
+    /// plan better at the same budget.
+    ///
+    /// ```
+    /// use cardespot::models::tiger::Tiger;
+    /// use cardespot::planner::{Budget, DefaultBoundsDespot, Despot, DespotConfig};
+    /// use cardespot::pomdp::{ParticleBelief, Pomdp};
+    ///
+    /// fn planner(tiger: &Tiger) -> cardespot::Result<DefaultBoundsDespot<Tiger>> {
+    ///     let config = DespotConfig { budget: Budget::Trials(200), ..DespotConfig::default() };
+    ///     Despot::with_default_bounds(tiger, config)
+    /// }
+    /// let tiger = Tiger::default();
+    /// let belief = ParticleBelief::from_weighted(tiger.initial_belief())?;
+    /// let stats = planner(&tiger)?.search(&tiger, &belief, 7)?;
+    /// assert_eq!(stats.action, Tiger::LISTEN);
+    /// # Ok::<(), cardespot::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`for_model`](Self::for_model), and the MDP solver's ([`MdpUpperBound::new`]).
+    pub fn with_default_bounds(model: &P, config: DespotConfig) -> Result<Self> {
+        Self::for_model(
+            model,
+            config,
+            DefaultPolicyLowerBound::new(RandomPolicy),
+            MdpUpperBound::new(model)?,
+        )
     }
 }
 
