@@ -178,6 +178,11 @@ macro_rules! param {
 }
 
 /// Everything a model author needs.
+///
+/// Its [`Result`] is the crate's `Result<T, E = Error>`: `Result<T>` fails with
+/// [`Error`], and a second parameter names another error (`Result<Categorical<usize>,
+/// ParamError>` for a constructor of your own), so it does not get in the way of
+/// `std::result::Result`.
 pub mod prelude {
     pub use crate::causal::{CausalProblem, CausalStep};
     pub use crate::dist::{
