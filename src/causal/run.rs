@@ -69,6 +69,16 @@ fn duplicate(addr: Addr) -> Error {
     }
 }
 
+/// A type's name without its module path when it has no generic parameters (`Act`, not
+/// `my_crate::model::Act`), as the site types' own names are written in errors; the full name
+/// otherwise.
+fn short_type_name(full: &'static str) -> &'static str {
+    if full.contains('<') {
+        return full;
+    }
+    full.rsplit("::").next().unwrap_or(full)
+}
+
 /// Which of the bridge's sites a message is.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Role {
@@ -206,7 +216,7 @@ where
                 }
             },
             Role::Observation => {
-                let expected = std::any::type_name::<Z>();
+                let expected = short_type_name(std::any::type_name::<Z>());
                 if let Some(z) = &self.obs_given {
                     // A particle filter's weight: the likelihood of the given observation at
                     // this run's parents. The run itself went on with the site drawn as usual
@@ -606,5 +616,18 @@ impl<P: CausalStep> Model<f64> for StepModel<'_, P> {
             obs,
             reward: ran.reward,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_type_name;
+
+    #[test]
+    fn type_names_lose_their_module_path_unless_generic() {
+        assert_eq!(short_type_name("my_crate::model::Act"), "Act");
+        assert_eq!(short_type_name("u8"), "u8");
+        let generic = "core::option::Option<my_crate::Act>";
+        assert_eq!(short_type_name(generic), generic);
     }
 }
