@@ -58,6 +58,16 @@ fn car_and_oar_beliefs_match_hand_computations() {
         p_flare(&b)
     );
     assert!(oar_expected > car_expected + 0.15);
+    // The same by the bridge's typed posterior.
+    let admitted = ParticleBelief::from_weighted(car.initial_belief()).unwrap();
+    let b = car
+        .posterior(&admitted, Care::Treat, Reading::Calm)
+        .unwrap();
+    assert!((p_flare(&b) - car_expected).abs() < 1e-12);
+    let b = oar
+        .posterior(&admitted, Care::Treat, Reading::Calm)
+        .unwrap();
+    assert!((p_flare(&b) - oar_expected).abs() < 1e-12);
 }
 
 /// The same updates by a particle filter over the sampled models (no tables): the monitor

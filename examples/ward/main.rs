@@ -24,10 +24,9 @@ use cardespot::planner::{
 };
 use cardespot::pomdp::exact::{self, BeliefSolver};
 use cardespot::pomdp::{
-    BeliefUpdater, EvalConfig, Evaluation, ExactUpdater, FinitePomdp, ParticleBelief,
-    ParticleFilter, PlannerSeeds, Pomdp, SimConfig, evaluate_in,
+    EvalConfig, Evaluation, ExactUpdater, FinitePomdp, ParticleBelief, ParticleFilter,
+    PlannerSeeds, Pomdp, SimConfig, evaluate_in,
 };
-use cardespot::rng::stream;
 use clap::Parser;
 use model::{Care, Condition, Patient, Reading, Ward, p_flare, ward_problem};
 
@@ -140,25 +139,9 @@ fn main() -> Result<()> {
     );
 
     // What each planner believes: treat, then the monitor stays calm.
-    let mut b_car = ParticleBelief::from_weighted(car.initial_belief())?;
-    let mut b_oar = b_car.clone();
-    let mut rng = stream(0, 0, 0);
-    ExactUpdater::new().update(
-        &car,
-        &mut b_car,
-        Care::Treat as usize,
-        Reading::Calm,
-        0,
-        &mut rng,
-    )?;
-    ExactUpdater::new().update(
-        &oar,
-        &mut b_oar,
-        Care::Treat as usize,
-        Reading::Calm,
-        0,
-        &mut rng,
-    )?;
+    let admitted = ParticleBelief::from_weighted(car.initial_belief())?;
+    let b_car = car.posterior(&admitted, Care::Treat, Reading::Calm)?;
+    let b_oar = oar.posterior(&admitted, Care::Treat, Reading::Calm)?;
     println!(
         "\nAdmitted stable, P(flare) = 1/3. After treating and a calm reading, CAR believes \
          P(flare) = {:.3}; OAR believes {:.3}: it reads its own choice to treat as the reflex's, \

@@ -16,8 +16,8 @@ use crate::causal::semantics::{Counterfactual, Kind, Markov, ReflexObs, ReflexSt
 use crate::error::{Error, Result};
 use crate::infer::{EnumerateOptions, ImportanceOptions, Record, enumerate_with, importance_with};
 use crate::pomdp::{
-    ExplicitPomdp, FinitePomdp, JointOutcome, Pomdp, Step, Transition, ValuedAction, check_action,
-    weigh_by_obs_prob,
+    BeliefUpdater, ExactUpdater, ExplicitPomdp, FinitePomdp, JointOutcome, ParticleBelief, Pomdp,
+    Step, Transition, ValuedAction, check_action, weigh_by_obs_prob,
 };
 use crate::rng::SiteRng;
 use crate::value::Category;
@@ -618,6 +618,27 @@ impl<P: Tabular, Sem: Markov> TabulatedPomdp<P, Sem> {
     ) -> Result<Vec<TableEntry<P::State, P::Obs>>> {
         let r = self.slot(s)? * self.n_actions + a.index();
         Ok(self.entries(r))
+    }
+
+    /// The exact posterior of `belief` after doing `a` and observing `z`, under the model's
+    /// semantics: Bayes' rule over the tables ([`ExactUpdater`] with a typed action and
+    /// nothing else to pass). What a CAR and an OAR planner believe after the same step.
+    ///
+    /// # Errors
+    /// [`Error::UnknownState`] for a state that was not tabulated, and
+    /// [`Error::BeliefDepleted`] when `z` has probability zero after `a` from every state of
+    /// the belief.
+    pub fn posterior(
+        &self,
+        belief: &ParticleBelief<P::State>,
+        a: P::Action,
+        z: P::Obs,
+    ) -> Result<ParticleBelief<P::State>> {
+        let mut b = belief.clone();
+        // The exact update draws nothing: any stream will do.
+        let mut unused = crate::rng::stream(0, 0, 0);
+        ExactUpdater::new().update(self, &mut b, a.index(), z, 0, &mut unused)?;
+        Ok(b)
     }
 }
 
