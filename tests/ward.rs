@@ -68,6 +68,16 @@ fn car_and_oar_beliefs_match_hand_computations() {
         .posterior(&admitted, Care::Treat, Reading::Calm)
         .unwrap();
     assert!((p_flare(&b) - oar_expected).abs() < 1e-12);
+    // A belief on a state the tables do not hold (past the watch) is an error naming it.
+    let past = Patient {
+        hour: WATCH + 5,
+        ..admitted.states()[0]
+    };
+    let outside = ParticleBelief::new(vec![past], vec![1.0]).unwrap();
+    let e = car
+        .posterior(&outside, Care::Treat, Reading::Calm)
+        .unwrap_err();
+    assert!(matches!(e, cardespot::Error::UnknownState { .. }), "{e:?}");
 }
 
 /// The same updates by a particle filter over the sampled models (no tables): the monitor

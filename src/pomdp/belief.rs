@@ -184,7 +184,9 @@ pub trait BeliefUpdater<P: Pomdp> {
     ) -> Result<()>;
 }
 
-/// Exact Bayes update over the enumerated states of a [`FinitePomdp`].
+/// Exact Bayes update over the enumerated states of a [`FinitePomdp`]. A belief state the model
+/// does not enumerate is [`Error::UnknownState`]; an observation of probability zero from every
+/// state is [`Error::BeliefDepleted`].
 #[derive(Debug, Clone, Default)]
 pub struct ExactUpdater {
     probs: Vec<f64>,
@@ -218,6 +220,12 @@ impl<P: FinitePomdp> BeliefUpdater<P> for ExactUpdater {
         for (s, &w) in belief.states.iter().zip(&belief.weights) {
             if w == 0.0 {
                 continue;
+            }
+            // A state the model lacks has no transitions to list: an error naming it, not a
+            // belief that looks depleted.
+            if let Err(e) = model.index_of(s) {
+                self.clear();
+                return Err(e);
             }
             buf.clear();
             model.transitions(s, a, &mut buf);
