@@ -53,9 +53,14 @@ struct Args {
 /// The longest episode.
 const STEPS: usize = 20;
 
-fn despot<M: Pomdp>(
-    args: &Args,
-) -> Despot<M, DefaultPolicyLowerBound<ModelPolicy, M::State, M::Obs>, ModelUpperBound> {
+/// AR-DESPOT with the model's own rollout action and upper bound.
+type Planner<M> = Despot<
+    M,
+    DefaultPolicyLowerBound<ModelPolicy, <M as Pomdp>::State, <M as Pomdp>::Obs>,
+    ModelUpperBound,
+>;
+
+fn despot<M: Pomdp>(args: &Args) -> Result<Planner<M>> {
     let config = DespotConfig {
         scenarios: args.scenarios,
         depth: 12,
@@ -63,12 +68,11 @@ fn despot<M: Pomdp>(
         budget: Budget::Trials(args.trials),
         ..DespotConfig::default()
     };
-    Despot::new(
+    Ok(Despot::new(
         config,
         DefaultPolicyLowerBound::new(ModelPolicy),
         ModelUpperBound,
-    )
-    .expect("a valid configuration")
+    )?)
 }
 
 /// How an episode went: over the bridge or round the river's head, and how it ended.
@@ -145,19 +149,22 @@ fn main() -> Result<()> {
         histogram_bins: 10,
     };
     let t0 = Instant::now();
+    // Each planner built once (its errors returned here), copied into the episodes.
+    let despot_car = despot(&args)?;
     let e_car = evaluate_in(
         &world,
         &car,
-        || despot(&args),
+        || despot_car.clone(),
         || ParticleFilter::new(args.particles),
         &cfg,
     )?;
     let t_car = t0.elapsed();
     let t1 = Instant::now();
+    let despot_oar = despot(&args)?;
     let e_oar = evaluate_in(
         &world,
         &oar,
-        || despot(&args),
+        || despot_oar.clone(),
         || ParticleFilter::new(args.particles),
         &cfg,
     )?;

@@ -84,17 +84,13 @@ where
     W::State: Cell,
     M: FinitePomdp,
 {
-    let config = despot_config(args)?;
-    let upper = MdpUpperBound::new(model)?;
-    let build = || -> Result<Planner<M>> {
-        Despot::for_model(
-            model,
-            config,
-            DefaultPolicyLowerBound::new(RandomPolicy),
-            upper.clone(),
-        )
-    };
-    build()?;
+    // Built once (its errors returned here), copied into each episode.
+    let despot: Planner<M> = Despot::for_model(
+        model,
+        despot_config(args)?,
+        DefaultPolicyLowerBound::new(RandomPolicy),
+        MdpUpperBound::new(model)?,
+    )?;
     // The episode seeds of the paper experiment's runs (kept so the table reproduces).
     let seeds: Vec<u64> = (0..args.runs as u64)
         .map(|i| derive_seed(args.seed, 9, i))
@@ -107,7 +103,7 @@ where
     let episodes = evaluate_seeds(
         world,
         model,
-        || build().expect("the configuration was validated"),
+        || despot.clone(),
         ExactUpdater::new,
         &seeds,
         &sim,
@@ -137,7 +133,7 @@ where
     }
     let eval = Evaluation::from_episodes(episodes, 10)?;
     // The exact value, in the true world, of the stationary policy this planner executes.
-    let policy = greedy_policy(&mut build()?, model, args.seed)?;
+    let policy = greedy_policy(&mut despot.clone(), model, args.seed)?;
     let policy_value = exact::evaluate_policy(world, HORIZON, &world.initial_belief(), |s, _| {
         Ok(policy[model.index_of(s)?])
     })?;

@@ -137,7 +137,7 @@ pub struct TerminalWith<G>(G);
     message = "`{Self}` cannot be the value of an observation site",
     label = "planners group particles by equal observations",
     note = "an observation site's values must be `SiteValue + Copy + Eq + Hash + Debug`: a \
-            `bool`, an integer (`u8`, `usize`, ...), a `#[derive(Category)]` enum or a \
+            `bool`, an integer (`u8`–`u32`, `usize`, `i8`–`i64`), a `#[derive(Category)]` enum or a \
             `#[derive(SiteValue)]` struct of those; not `f64`, whose readings planners could not \
             group: discretise a continuous reading in the model and observe that site"
 )]

@@ -36,7 +36,9 @@ pub const DEFAULT_MAX_SITES: usize = 1_000_000;
 
 /// The sites one execution of a model has visited, against a limit: a guard against a loop of
 /// sites that never ends. Every base runner counts each visit first ([`visit`](Self::visit))
-/// and ends each execution with [`finish`](Self::finish).
+/// and checks the count once an execution ends, pruned or not: [`finish`](Self::finish), or
+/// [`check`](Self::check) after its own handling of pruning (importance sampling, the
+/// bridge's step sampler).
 ///
 /// Only an indexed site can be visited without bound: a site in a loop must carry an index
 /// (`#[model]` requires it; a hand-written [`Model`](crate::effects::Model) must keep the same

@@ -573,9 +573,9 @@ where
 /// meet the same world randomness episode by episode and can be compared pairwise
 /// ([`Evaluation::paired_difference`]).
 ///
-/// `make_planner` is called once per episode. A planner whose constructor can fail is best
-/// built once, outside, with `?`, and copied: `|| planner.clone()` ([`Despot`] is `Clone`
-/// when its bounds are).
+/// `make_planner` is called once per worker thread (see [`evaluate_seeds`]). A planner whose
+/// constructor can fail is best built once, outside, with `?`, and copied: `|| planner.clone()`
+/// ([`Despot`] is `Clone` when its bounds are).
 ///
 /// [`Despot`]: crate::planner::Despot
 ///

@@ -177,8 +177,9 @@ pub trait SiteValue: Clone + fmt::Debug + Send + Sync + 'static {
 
 /// A type with finitely many values, indexed `0..COUNT`: what categorical sites hold.
 ///
-/// Derive it for a fieldless enum with `#[derive(Category)]`; `usize` implements it with no
-/// fixed count (the distribution's length decides).
+/// Derive it for a fieldless enum with `#[derive(Category)]`; `usize`, `u8`, `u16` and `u32`
+/// implement it with no fixed count (the distribution's length decides, within the type's
+/// range).
 #[diagnostic::on_unimplemented(
     message = "`{Self}` is not a category (a type with finitely many indexed values)",
     note = "derive it for a fieldless enum with `#[derive(Category)]`, use `usize` indices, or \
