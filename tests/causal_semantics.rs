@@ -332,3 +332,33 @@ fn a_site_cannot_be_both_action_and_observation() {
         .to_string();
     assert!(e.contains("both the action and the observation"), "{e}");
 }
+
+/// A switch the action sets and a light that shows it, noise-free: after doing Go the light is
+/// on, surely.
+#[model]
+fn switch_step(s: bool) -> bool {
+    let a = sample!(Categorical::<Act>::new(&[0.5, 0.5])?);
+    let on = s || a == Act::Go;
+    let z = sample!(Delta::new(on));
+    let _ = z;
+    on
+}
+
+#[test]
+fn a_posterior_after_an_impossible_observation_is_an_error() {
+    let p = CausalProblem::new(|s: &bool| switch_step(*s))
+        .action::<Act>("a")
+        .observation::<bool>("z")
+        .reward(|_s, _a, n: &bool| if *n { 1.0 } else { 0.0 })
+        .initial_belief([(false, 1.0)])
+        .discount(0.9);
+    let car = p.interventional().tabulate([false, true]).unwrap();
+    let b = cardespot::pomdp::ParticleBelief::from_weighted(car.initial_belief()).unwrap();
+    let after = car.posterior(&b, Act::Go, true).unwrap();
+    assert_eq!(after.states(), &[true]);
+    let e = car.posterior(&b, Act::Go, false).unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidQuery(m) if m.contains("probability zero")),
+        "{e:?}"
+    );
+}

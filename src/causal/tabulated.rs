@@ -626,8 +626,8 @@ impl<P: Tabular, Sem: Markov> TabulatedPomdp<P, Sem> {
     ///
     /// # Errors
     /// [`Error::UnknownState`] for a state that was not tabulated, and
-    /// [`Error::BeliefDepleted`] when `z` has probability zero after `a` from every state of
-    /// the belief.
+    /// [`Error::InvalidQuery`] when no non-terminal successor of the belief under `a` can
+    /// show `z` (its probability is zero, or every successor ends the episode).
     pub fn posterior(
         &self,
         belief: &ParticleBelief<P::State>,
@@ -637,8 +637,16 @@ impl<P: Tabular, Sem: Markov> TabulatedPomdp<P, Sem> {
         let mut b = belief.clone();
         // The exact update draws nothing: any stream will do.
         let mut unused = crate::rng::stream(0, 0, 0);
-        ExactUpdater::new().update(self, &mut b, a.index(), z, 0, &mut unused)?;
-        Ok(b)
+        match ExactUpdater::new().update(self, &mut b, a.index(), z, 0, &mut unused) {
+            Ok(()) => Ok(b),
+            // Not a particle filter's depletion: the observation is impossible here.
+            Err(Error::BeliefDepleted { .. }) => Err(Error::InvalidQuery(format!(
+                "the observation {z:?} has probability zero after {a:?} from this belief (or \
+                 every successor ends the episode): no posterior exists; check the observation \
+                 and the action"
+            ))),
+            Err(e) => Err(e),
+        }
     }
 }
 
