@@ -62,6 +62,22 @@ pub enum Error {
         /// The type of the given value.
         got: &'static str,
     },
+    /// An integer was given for a site of a narrower integer type, outside that type's range
+    /// (300 for a `u8` site).
+    #[error(
+        "site `{site}` holds values of type `{expected}`, but {handler} gave {value}, outside \
+         that type's range"
+    )]
+    OutOfRange {
+        /// The handler that gave the value.
+        handler: &'static str,
+        /// The site.
+        site: String,
+        /// The site's integer type.
+        expected: &'static str,
+        /// The given integer.
+        value: String,
+    },
     /// The evidence has probability zero under the model.
     #[error(
         "the evidence has probability zero: every execution was ruled out at site `{site}` \

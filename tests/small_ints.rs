@@ -1,6 +1,6 @@
 //! Narrow integers as site values, the way a user writes a sensor: a `u8` level read by a noisy
 //! `u8` sensor, queried by enumeration and by importance sampling against the posterior worked
-//! by hand, and a reading out of `u8`'s range refused as a wrong type naming the site.
+//! by hand, and a reading out of `u8`'s range refused naming the site, the type and the value.
 
 use cardespot::prelude::*;
 
@@ -43,18 +43,30 @@ fn a_u8_reading_conditions_like_any_other_value() {
 }
 
 #[test]
-fn a_reading_out_of_range_is_a_wrong_type_naming_the_site() {
+fn a_reading_out_of_range_is_an_error_naming_the_site_and_the_value() {
     let err = sensor()
         .condition(values! { z => 300 })
         .enumerate()
         .unwrap_err();
     match &err {
-        Error::WrongType { site, expected, .. } => {
+        Error::OutOfRange {
+            site,
+            expected,
+            value,
+            ..
+        } => {
             assert_eq!(site, "z");
             assert_eq!(*expected, "u8");
+            assert_eq!(value, "300");
         }
-        other => panic!("expected WrongType, got {other}"),
+        other => panic!("expected OutOfRange, got {other}"),
     }
+    // A value of another kind is still a wrong type.
+    let err = sensor()
+        .condition(values! { z => true })
+        .enumerate()
+        .unwrap_err();
+    assert!(matches!(err, Error::WrongType { .. }), "{err}");
 }
 
 #[test]

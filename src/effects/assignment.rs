@@ -126,6 +126,16 @@ impl Assignment {
 #[cold]
 #[inline(never)]
 fn wrong_type(handler: &'static str, addr: Addr, expected: &'static str, got: &Value) -> Error {
+    if let Value::Int(i) = got
+        && crate::value::INTEGER_TYPE_NAMES.contains(&expected)
+    {
+        return Error::OutOfRange {
+            handler,
+            site: addr.to_string(),
+            expected,
+            value: i.to_string(),
+        };
+    }
     Error::WrongType {
         handler,
         site: addr.to_string(),

@@ -252,6 +252,12 @@ macro_rules! small_int_site_value {
 }
 small_int_site_value!(u8, u16, u32, i8, i16, i32);
 
+/// The [`SiteValue::TYPE_NAME`]s of the integer site types: an integer value that one of them
+/// refuses is out of its range ([`Error::OutOfRange`](crate::Error::OutOfRange)), not of the
+/// wrong type.
+pub(crate) const INTEGER_TYPE_NAMES: [&str; 8] =
+    ["u8", "u16", "u32", "usize", "i8", "i16", "i32", "i64"];
+
 macro_rules! small_uint_category {
     ($($t:ty),*) => {$(
         impl Category for $t {
