@@ -2,7 +2,7 @@
 //! evaluation gives identical results on 1 or 2 threads.
 
 use cardespot::models::rocksample::{RockSample, RockSampleEastBound};
-use cardespot::models::tag::Tag;
+use cardespot::models::tag::{Tag, TagLowerBound, TagShortestPathBound, TagState};
 use cardespot::planner::{Budget, Despot, DespotConfig, MdpUpperBound, SearchStats};
 use cardespot::pomdp::{EvalConfig, ExactUpdater, ParticleBelief, Pomdp, SimConfig, evaluate};
 
@@ -13,8 +13,10 @@ fn strip(s: SearchStats) -> SearchStats {
     }
 }
 
-#[test]
-fn same_seed_same_tree() {
+type TagPlanner = Despot<Tag, TagLowerBound, TagShortestPathBound>;
+
+/// Tag, its initial belief, and a fresh planner of 100 scenarios and 20 trials with its bounds.
+fn tag_search() -> (Tag, ParticleBelief<TagState>, impl Fn() -> TagPlanner) {
     let tag = Tag::new();
     let cfg = DespotConfig {
         scenarios: 100,
@@ -23,11 +25,18 @@ fn same_seed_same_tree() {
     };
     let b = tag.bounds().unwrap();
     let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
-    let mut p = Despot::new(cfg, b.lower.clone(), b.upper.clone()).unwrap();
+    let planner = move || Despot::new(cfg, b.lower.clone(), b.upper.clone()).unwrap();
+    (tag, belief, planner)
+}
+
+#[test]
+fn same_seed_same_tree() {
+    let (tag, belief, planner) = tag_search();
+    let mut p = planner();
     let s1 = strip(p.search(&tag, &belief, 5).unwrap());
     let n1: Vec<_> = p.nodes().collect();
     // A fresh planner and a reused arena give the same result.
-    let mut q = Despot::new(cfg, b.lower.clone(), b.upper.clone()).unwrap();
+    let mut q = planner();
     q.search(&tag, &belief, 99).unwrap();
     let s2 = strip(q.search(&tag, &belief, 5).unwrap());
     let n2: Vec<_> = q.nodes().collect();
@@ -41,15 +50,8 @@ fn same_seed_same_tree() {
 
 #[test]
 fn a_clone_searches_as_the_planner_it_was_cloned_from() {
-    let tag = Tag::new();
-    let cfg = DespotConfig {
-        scenarios: 100,
-        budget: Budget::Trials(20),
-        ..DespotConfig::default()
-    };
-    let b = tag.bounds().unwrap();
-    let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
-    let fresh = Despot::new(cfg, b.lower.clone(), b.upper.clone()).unwrap();
+    let (tag, belief, planner) = tag_search();
+    let fresh = planner();
     // A clone of an unused planner, and a clone of one that has searched: both search as the
     // original does.
     let mut p = fresh.clone();

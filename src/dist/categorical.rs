@@ -34,11 +34,9 @@ const SUM_TOLERANCE: f64 = 1e-6;
 #[derive(Clone)]
 pub struct Categorical<T: Category = usize, R: Real = f64> {
     probs: SmallVec<[R; 8]>,
-    /// The last index with nonzero probability: the fallback when rounding leaves the
-    /// cumulative scan short of the uniform draw.
-    last_nonzero: usize,
-    /// The value of `last_nonzero`: what a draw returns should `from_index` fail (the
-    /// constructors checked that it never does), so that drawing has no panic path.
+    /// The value of the last index with nonzero probability: what a draw returns when rounding
+    /// leaves the cumulative scan short of the uniform draw (and should `from_index` fail,
+    /// which the constructors checked it never does, so that drawing has no panic path).
     last_value: T,
     /// ln `probs[i]`, filled by the first [`Distribution::log_prob`] when `R` is a plain number
     /// ([`Real::PLAIN`]): a categorical built once and scored many times (evidence in a query
@@ -58,7 +56,6 @@ impl<T: Category, R: Real> fmt::Debug for Categorical<T, R> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Categorical")
             .field("probs", &self.probs)
-            .field("last_nonzero", &self.last_nonzero)
             .finish()
     }
 }
@@ -266,7 +263,6 @@ impl<T: Category, R: Real> Categorical<T, R> {
         };
         Ok(Categorical {
             probs,
-            last_nonzero,
             last_value,
             log_probs: OnceLock::new(),
             _values: PhantomData,
@@ -294,7 +290,7 @@ impl<T: Category, R: Real> Distribution<R> for Categorical<T, R> {
     fn sample<G: rand::Rng + ?Sized>(&self, rng: &mut G) -> T {
         let u: f64 = rng.random();
         let mut acc = 0.0;
-        let mut index = self.last_nonzero;
+        let mut index = self.last_value.index();
         // The first index whose cumulative probability exceeds `u` has nonzero probability:
         // the cumulative sum only grows at such indices.
         for (i, p) in self.probs.iter().enumerate() {
