@@ -9,7 +9,7 @@
     clippy::cast_sign_loss
 )]
 
-use rand::RngExt;
+use rand::Rng;
 use smallvec::SmallVec;
 
 use crate::error::{Error, Result};
@@ -43,6 +43,9 @@ pub struct Floor {
     opp_moves: Vec<SmallVec<[(u8, f64); 5]>>,
     /// Per state: the opponent's cells and cumulative probabilities, for sampling.
     opp_cum: Vec<([u8; 5], [f64; 5], u8)>,
+    /// Per state: the cumulative probabilities as thresholds on a draw's 53 top bits (see
+    /// [`Floor::sample_opponent_bits`]), `u64::MAX` past the first n − 1 outcomes.
+    opp_thresholds: Vec<[u64; 4]>,
     dist: Vec<u32>,
 }
 
@@ -104,6 +107,7 @@ impl Floor {
             next_rob: Vec::new(),
             opp_moves: Vec::new(),
             opp_cum: Vec::new(),
+            opp_thresholds: Vec::new(),
             dist: Vec::new(),
         };
         let n = floor.cells.len();
@@ -130,6 +134,18 @@ impl Floor {
                     cum[j] = acc;
                 }
                 (cells, cum, m.len() as u8)
+            })
+            .collect();
+        floor.opp_thresholds = floor
+            .opp_cum
+            .iter()
+            .map(|(_, cum, n)| {
+                let mut thresholds = [u64::MAX; 4];
+                let first = usize::from(*n).saturating_sub(1);
+                for (t, &c) in thresholds.iter_mut().zip(cum).take(first) {
+                    *t = bits_threshold(c);
+                }
+                thresholds
             })
             .collect();
         floor.dist = (0..n).flat_map(|c| floor.bfs(c as u8)).collect();
@@ -256,6 +272,22 @@ impl Floor {
         cells[j]
     }
 
+    /// [`sample_opponent`](Self::sample_opponent) for the uniform that `rand` makes of the
+    /// 64-bit draw `x` (`(x >> 11) · 2⁻⁵³`, what `rng.random::<f64>()` returns), the same cell
+    /// for every `x`, compared as integers: `c < m · 2⁻⁵³` exactly when `⌊c · 2⁵³⌋ < m`
+    /// for the integer `m = x >> 11`, so the thresholds are tabulated once and a step makes no
+    /// float of its draw.
+    #[inline]
+    pub fn sample_opponent_bits(&self, s: &TagState, x: u64) -> u8 {
+        let i = s.rob as usize * self.cells.len() + s.opp as usize;
+        let m = x >> 11;
+        let mut j = 0;
+        for &t in &self.opp_thresholds[i] {
+            j += usize::from(t < m);
+        }
+        self.opp_cum[i].0[j]
+    }
+
     /// Tag's reward for action `a` in `s`: +10 for a tag on the opponent's cell, −10 for a tag
     /// elsewhere, −1 for a move.
     #[inline]
@@ -282,7 +314,7 @@ impl Floor {
         }
         let next = TagState {
             rob: self.next_robot(s.rob, a),
-            opp: self.sample_opponent(s, rng.random::<f64>()),
+            opp: self.sample_opponent_bits(s, rng.next_u64()),
         };
         (next, reward, false)
     }
@@ -338,6 +370,23 @@ impl Floor {
     }
 }
 
+/// `⌊c · 2⁵³⌋` as an integer (exact: scaling by a power of two and flooring lose nothing),
+/// the threshold on a draw's 53 top bits `m` that `c < m · 2⁻⁵³` exceeds; `u64::MAX` for a
+/// `c` no draw exceeds (one or more), 0 for a negative one.
+fn bits_threshold(c: f64) -> u64 {
+    const TWO_53: f64 = (1u64 << 53) as f64;
+    if c >= 1.0 {
+        return u64::MAX;
+    }
+    if c.is_nan() || c < 0.0 {
+        return 0;
+    }
+    // c · 2⁵³ < 2⁵³, so it fits in a u64.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let t = (c * TWO_53).floor() as u64;
+    t
+}
+
 #[cfg(test)]
 mod tests {
     use super::{Floor, TagState};
@@ -367,8 +416,27 @@ mod tests {
                     for &c in &cum[..*len as usize] {
                         us.extend([c, c.next_down(), c.next_up()]);
                     }
-                    for u in us {
+                    for &u in &us {
                         assert_eq!(floor.sample_opponent(&s, u), scan(u), "{s:?} at u = {u}");
+                    }
+                    // The integer form, at draws whose uniform is each of those (the grid's
+                    // and each sum's neighbours are multiples of 2⁻⁵³ or rounded down to one)
+                    // and at every low-bit pattern around them.
+                    for u in us.into_iter().filter(|u| *u < 1.0) {
+                        let m = (u * (1u64 << 53) as f64) as u64;
+                        for x in [
+                            m << 11,
+                            (m << 11) | 0x7ff,
+                            (m + 1) << 11,
+                            m.saturating_sub(1) << 11,
+                        ] {
+                            let v = (x >> 11) as f64 / (1u64 << 53) as f64;
+                            assert_eq!(
+                                floor.sample_opponent_bits(&s, x),
+                                floor.sample_opponent(&s, v),
+                                "{s:?} at x = {x:#x}"
+                            );
+                        }
                     }
                 }
             }
