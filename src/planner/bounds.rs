@@ -508,8 +508,11 @@ impl<P: Pomdp> RolloutPolicy<P> for ModelPolicy {
 #[derive(Debug, Clone)]
 pub struct ModeMdpPolicy {
     solution: Arc<MdpSolution>,
-    counts: Vec<u32>,
-    touched: Vec<usize>,
+    /// Per state: the call that last counted it (high 32 bits) and its count in that call (low
+    /// 32 bits). A count from an earlier call reads as 0, so no call resets the table.
+    counts: Vec<u64>,
+    /// This call's stamp (never 0, which the table starts with).
+    call: u32,
 }
 
 impl ModeMdpPolicy {
@@ -519,7 +522,7 @@ impl ModeMdpPolicy {
         Self {
             solution,
             counts: vec![0; n],
-            touched: Vec::new(),
+            call: 0,
         }
     }
 }
@@ -561,34 +564,30 @@ impl<P: FinitePomdp> RolloutPolicy<P> for ModeMdpPolicy {
         if states.len() == 1 {
             return Ok(self.solution.policy[model.index_of(&states[0])?] as usize);
         }
-        self.touched.clear();
-        let (mut best_count, mut mode) = (0u32, 0usize);
-        let mut failed = None;
+        self.call = self.call.wrapping_add(1);
+        if self.call == 0 {
+            // Once in 2³² calls: forget every stamp, so that none can match again.
+            self.counts.fill(0);
+            self.call = 1;
+        }
+        let stamp = u64::from(self.call) << 32;
+        let (mut best_count, mut mode) = (0u64, 0usize);
         for s in states {
-            let i = match model.index_of(s) {
-                Ok(i) => i,
-                Err(e) => {
-                    failed = Some(e);
-                    break;
-                }
-            };
-            let c = &mut self.counts[i];
-            if *c == 0 {
-                self.touched.push(i);
-            }
-            *c += 1;
-            if *c > best_count {
-                best_count = *c;
+            let i = model.index_of(s)?;
+            let e = self.counts[i];
+            // A count of this call, or 0 (no branch: the stamp decides which).
+            let c = if e & !0xffff_ffff == stamp {
+                e & 0xffff_ffff
+            } else {
+                0
+            } + 1;
+            self.counts[i] = stamp | c;
+            if c > best_count {
+                best_count = c;
                 mode = i;
             }
         }
-        for &j in &self.touched {
-            self.counts[j] = 0;
-        }
-        match failed {
-            Some(e) => Err(e),
-            None => Ok(self.solution.policy[mode] as usize),
-        }
+        Ok(self.solution.policy[mode] as usize)
     }
 }
 
@@ -740,5 +739,73 @@ where
         }
         let action = first_action.unwrap_or_else(|| model.best_worst_action().action);
         Ok(ValuedAction { action, value })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use rand::{RngExt, SeedableRng};
+
+    use super::{LazyRng, ModeMdpPolicy, RolloutPolicy};
+    use crate::models::tag::{Tag, TagState};
+    use crate::pomdp::{FinitePomdp, MdpSolution};
+    use crate::rng::SiteRng;
+
+    /// The C++ rule written plainly: the first state, in particle order, whose count exceeds
+    /// every count before it.
+    fn reference_mode(tag: &Tag, states: &[TagState]) -> usize {
+        let mut counts = vec![0u32; tag.num_states()];
+        let (mut best, mut mode) = (0, 0);
+        for s in states {
+            let i = tag.index_of(s).unwrap();
+            counts[i] += 1;
+            if counts[i] > best {
+                (best, mode) = (counts[i], i);
+            }
+        }
+        mode
+    }
+
+    #[test]
+    fn the_mode_of_each_call_is_its_own_across_the_stamp_wrap() {
+        // A "solution" whose action is the state's index, so the action names the mode.
+        let tag = Tag::new();
+        let n = tag.num_states();
+        let solution = MdpSolution {
+            discount: 0.95,
+            values: vec![0.0; n],
+            policy: (0..n as u32).collect(),
+            iterations: 0,
+            residual: 0.0,
+        };
+        let mut policy = ModeMdpPolicy::new(Arc::new(solution));
+        let mut rng = SiteRng::seed_from_u64(5);
+        let mut own = SiteRng::seed_from_u64(6);
+        let cells = tag.floor().num_cells() as u8;
+        for call in 0..400 {
+            if call == 200 {
+                // Two calls before the stamp wraps: counts left by the earlier calls must
+                // not leak into the later ones.
+                policy.call = u32::MAX - 1;
+            }
+            // Few distinct states, so counts repeat and ties are common.
+            let len = rng.random_range(1..40);
+            let states: Vec<TagState> = (0..len)
+                .map(|_| TagState {
+                    rob: rng.random_range(0..3.min(cells)),
+                    opp: rng.random_range(0..4.min(cells)),
+                })
+                .collect();
+            let got = policy
+                .action(&tag, &states, 0, None, &mut LazyRng::from_rng(&mut own))
+                .unwrap();
+            assert_eq!(
+                got,
+                reference_mode(&tag, &states),
+                "call {call}: {states:?}"
+            );
+        }
     }
 }
