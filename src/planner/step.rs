@@ -37,6 +37,9 @@ pub(crate) struct ParticleStepper<S, O> {
     ids: Vec<u32>,
     obs: Vec<O>,
     grouper: Grouper<O>,
+    /// The second observation's particles in [`split_two`](Self::split_two).
+    rest_states: Vec<S>,
+    rest_ids: Vec<u32>,
 }
 
 impl<S, O> Default for ParticleStepper<S, O> {
@@ -46,6 +49,8 @@ impl<S, O> Default for ParticleStepper<S, O> {
             ids: Vec::new(),
             obs: Vec::new(),
             grouper: Grouper::default(),
+            rest_states: Vec::new(),
+            rest_ids: Vec::new(),
         }
     }
 }
@@ -100,12 +105,15 @@ impl<S: Clone, O: Copy + Eq + Hash> ParticleStepper<S, O> {
         };
         // A pass of its own over the observations: fused into the stepping loop, the compare
         // waits on each step's result (5% slower searches on RockSample(7, 8)).
-        if self.obs.iter().all(|o| *o == first) {
+        let Some(p) = self.obs.iter().position(|o| *o != first) else {
             // One observation: the survivors stay one group, moved without regrouping.
             let len = crate::cast::id32(self.states.len());
             states.append(&mut self.states);
             ids.append(&mut self.ids);
             group(first, len);
+            return;
+        };
+        if self.split_two(p, states, ids, &mut group) {
             return;
         }
         self.grouper.group(&self.obs);
@@ -116,6 +124,106 @@ impl<S: Clone, O: Copy + Eq + Hash> ParticleStepper<S, O> {
                 ids.push(self.ids[i as usize]);
             }
             group(self.grouper.key(g), crate::cast::id32(members.len()));
+        }
+    }
+
+    /// [`split_into`](Self::split_into) in one pass when the survivors show exactly two
+    /// observations, the first differing one at `p` (Tag's, where some opponents share the
+    /// robot's cell): the first observation's particles go straight to `states`, the second's
+    /// wait in scratch. `false`, with `states` and `ids` as they were, at a third observation.
+    fn split_two(
+        &mut self,
+        p: usize,
+        states: &mut Vec<S>,
+        ids: &mut Vec<u32>,
+        group: &mut impl FnMut(O, u32),
+    ) -> bool {
+        let (first, second) = (self.obs[0], self.obs[p]);
+        if self.obs[p..].iter().any(|o| *o != first && *o != second) {
+            return false;
+        }
+        let (start, mut n_first) = (states.len(), p);
+        states.extend_from_slice(&self.states[..p]);
+        ids.extend_from_slice(&self.ids[..p]);
+        self.rest_states.clear();
+        self.rest_ids.clear();
+        for ((s, &id), o) in self.states[p..]
+            .iter()
+            .zip(&self.ids[p..])
+            .zip(&self.obs[p..])
+        {
+            if *o == first {
+                states.push(s.clone());
+                ids.push(id);
+                n_first += 1;
+            } else {
+                self.rest_states.push(s.clone());
+                self.rest_ids.push(id);
+            }
+        }
+        debug_assert_eq!(states.len() - start, n_first);
+        group(first, crate::cast::id32(n_first));
+        let n_second = self.rest_states.len();
+        states.append(&mut self.rest_states);
+        ids.append(&mut self.rest_ids);
+        group(second, crate::cast::id32(n_second));
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ParticleStepper;
+
+    /// Groups by first appearance, particles in order within a group: what `split_into` must
+    /// give, written the plain way.
+    fn reference(obs: &[u8]) -> Vec<(u8, Vec<u32>)> {
+        let mut groups: Vec<(u8, Vec<u32>)> = Vec::new();
+        for (i, &o) in obs.iter().enumerate() {
+            match groups.iter_mut().find(|(k, _)| *k == o) {
+                Some((_, m)) => m.push(i as u32),
+                None => groups.push((o, vec![i as u32])),
+            }
+        }
+        groups
+    }
+
+    #[test]
+    fn splits_by_observation_in_order_of_first_appearance() {
+        let cases: [&[u8]; 9] = [
+            &[4],
+            &[1, 1, 1],
+            &[1, 2],
+            &[2, 2, 1, 2, 1, 1, 2],
+            &[1, 2, 2, 2, 3],
+            &[1, 1, 2, 1, 3, 2],
+            &[3, 1, 2, 3, 1, 2],
+            &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 0, 5, 10],
+            &[],
+        ];
+        let mut stepper = ParticleStepper::<u16, u8>::default();
+        for obs in cases {
+            // States and ids that name the particle, after other particles already in the
+            // output (a second group's appended after the first's).
+            stepper.states = (0..obs.len() as u16).map(|i| 100 + i).collect();
+            stepper.ids = (0..obs.len() as u32).map(|i| 1000 + i).collect();
+            stepper.obs = obs.to_vec();
+            let (mut states, mut ids, mut groups) = (vec![7u16], vec![7u32], Vec::new());
+            stepper.split_into(&mut states, &mut ids, |o, len| groups.push((o, len)));
+            let want = reference(obs);
+            let lens: Vec<(u8, u32)> = want.iter().map(|(o, m)| (*o, m.len() as u32)).collect();
+            assert_eq!(groups, lens, "{obs:?}");
+            let order: Vec<u32> = want.iter().flat_map(|(_, m)| m.clone()).collect();
+            let want_states: Vec<u16> = [7]
+                .into_iter()
+                .chain(order.iter().map(|&i| 100 + i as u16))
+                .collect();
+            let want_ids: Vec<u32> = [7]
+                .into_iter()
+                .chain(order.iter().map(|&i| 1000 + i))
+                .collect();
+            assert_eq!(states, want_states, "{obs:?}");
+            assert_eq!(ids, want_ids, "{obs:?}");
         }
     }
 }
