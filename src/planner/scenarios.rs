@@ -29,8 +29,14 @@ pub(crate) struct ScenarioStreams {
     /// `stream(seed, i, d)` at `d · K + i`: depth-major, because a search steps many
     /// scenarios at one depth (an expansion, a rollout step), and these are then close
     /// together (K = 500 streams take 16 kB, within the L1 cache).
-    table: Vec<SiteRng>,
+    table: Vec<Aligned>,
 }
+
+/// A stream on its own half of a cache line (a 32-byte state 32-byte aligned never straddles
+/// two lines).
+#[derive(Debug, Clone)]
+#[repr(align(32))]
+struct Aligned(SiteRng);
 
 impl ScenarioStreams {
     /// The depths of `k` scenarios searched to `depth` that the table holds.
@@ -58,7 +64,7 @@ impl ScenarioStreams {
             .extend((0..self.table_depth as u64).flat_map(|d| {
                 prefixes
                     .iter()
-                    .map(move |&p| SiteRng::seed_from_u64(derive_seed_from_prefix(p, d)))
+                    .map(move |&p| Aligned(SiteRng::seed_from_u64(derive_seed_from_prefix(p, d))))
             }));
     }
 
@@ -70,7 +76,7 @@ impl ScenarioStreams {
         let k = self.prefixes.len();
         if depth < self.table_depth && i < k {
             // depth · k + i < table_depth · k, the table's length.
-            return self.table[depth * k + i].clone();
+            return self.table[depth * k + i].0.clone();
         }
         self.derive(scenario, depth)
     }
