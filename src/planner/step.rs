@@ -105,7 +105,7 @@ impl<S: Clone, O: Copy + Eq + Hash> ParticleStepper<S, O> {
         };
         // A pass of its own over the observations: fused into the stepping loop, the compare
         // waits on each step's result (5% slower searches on RockSample(7, 8)).
-        let Some(p) = self.obs.iter().position(|o| *o != first) else {
+        let Some(p) = first_not(&self.obs, |o| o == first) else {
             // One observation: the survivors stay one group, moved without regrouping.
             let len = crate::cast::id32(self.states.len());
             states.append(&mut self.states);
@@ -139,7 +139,7 @@ impl<S: Clone, O: Copy + Eq + Hash> ParticleStepper<S, O> {
         group: &mut impl FnMut(O, u32),
     ) -> bool {
         let (first, second) = (self.obs[0], self.obs[p]);
-        if self.obs[p..].iter().any(|o| *o != first && *o != second) {
+        if first_not(&self.obs[p..], |o| o == first || o == second).is_some() {
             return false;
         }
         let (start, mut n_first) = (states.len(), p);
@@ -169,6 +169,22 @@ impl<S: Clone, O: Copy + Eq + Hash> ParticleStepper<S, O> {
         group(second, crate::cast::id32(n_second));
         true
     }
+}
+
+/// The index of the first observation that fails `keep`, if any; tested a chunk at a time
+/// without a branch per observation, so that a small `O` (Tag's byte) is compared many at
+/// once.
+#[inline]
+fn first_not<O: Copy>(obs: &[O], keep: impl Fn(O) -> bool) -> Option<usize> {
+    const CHUNK: usize = 32;
+    let mut offset = 0;
+    for chunk in obs.chunks(CHUNK) {
+        if !chunk.iter().fold(true, |all, &o| all & keep(o)) {
+            return chunk.iter().position(|&o| !keep(o)).map(|i| offset + i);
+        }
+        offset += chunk.len();
+    }
+    None
 }
 
 #[cfg(test)]
@@ -201,8 +217,13 @@ mod tests {
             &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 0, 5, 10],
             &[],
         ];
+        // Past the 32-observation chunks of the scans: a second observation at 35, a third
+        // at 70.
+        let long: Vec<u8> = (0..80)
+            .map(|i| u8::from(i == 35) + 2 * u8::from(i == 70))
+            .collect();
         let mut stepper = ParticleStepper::<u16, u8>::default();
-        for obs in cases {
+        for obs in cases.into_iter().chain([&long[..70], &long[..]]) {
             // States and ids that name the particle, after other particles already in the
             // output (a second group's appended after the first's).
             stepper.states = (0..obs.len() as u16).map(|i| 100 + i).collect();
