@@ -331,33 +331,26 @@ fn main() -> cardespot::Result<()> {
 /// The paper experiment's horizon and planning depth on GridWorldConfounded.
 const GRID_HORIZON: usize = 15;
 
-/// Evaluates planners built by `make` for `model` in `world` on the pool, without the states.
+/// Evaluates the planner `make` builds (once, its errors returned; each worker plays a clone)
+/// for `model` in `world` on the pool, without the states.
 fn run<W, M, Pl, E>(
     pool: &rayon::ThreadPool,
     world: &W,
     model: &M,
     eval: &EvalConfig,
     label: &str,
-    make: impl Fn() -> Result<Pl, E> + Sync,
+    make: impl FnOnce() -> Result<Pl, E>,
 ) -> cardespot::Result<Evaluation<()>>
 where
     W: Pomdp,
     M: cardespot::pomdp::FinitePomdp<Obs = W::Obs>,
-    Pl: Planner<M>,
-    E: Into<cardespot::Error> + std::fmt::Debug,
+    Pl: Planner<M> + Clone + Sync,
+    E: Into<cardespot::Error>,
 {
-    make().map_err(Into::into)?;
+    let planner = make().map_err(Into::into)?;
     eprintln!("{label} ...");
     Ok(pool
-        .install(|| {
-            evaluate_in(
-                world,
-                model,
-                || make().expect("validated above"),
-                ExactUpdater::new,
-                eval,
-            )
-        })?
+        .install(|| evaluate_in(world, model, || planner.clone(), ExactUpdater::new, eval))?
         .without_states())
 }
 

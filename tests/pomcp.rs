@@ -181,6 +181,35 @@ fn the_subtree_under_the_step_taken_is_reused() {
     );
 }
 
+#[test]
+fn a_clone_searches_as_the_planner_it_was_cloned_from() {
+    // Cloned mid-episode, with a subtree kept for reuse: the clone and the original make the
+    // same search, and so does a clone of a planner that never searched.
+    let tiger = Tiger::default();
+    let untimed = |mut s: cardespot::planner::PomcpStats| {
+        s.elapsed = std::time::Duration::ZERO;
+        s
+    };
+    let fresh = Pomcp::new(config(2000)).unwrap();
+    let mut planner = fresh.clone();
+    planner.reset();
+    planner.search(&tiger, &tiger_belief(0), 1).unwrap();
+    planner.observe(Tiger::LISTEN, &true);
+    let mut copy = planner.clone();
+    let a = untimed(planner.search(&tiger, &tiger_belief(1), 2).unwrap());
+    let b = untimed(copy.search(&tiger, &tiger_belief(1), 2).unwrap());
+    assert!(a.reused_visits > 0, "{a:?}");
+    assert_eq!(a, b);
+    let mut other = fresh.clone();
+    other.reset();
+    let mut first = fresh;
+    first.reset();
+    assert_eq!(
+        untimed(other.search(&tiger, &tiger_belief(0), 7).unwrap()),
+        untimed(first.search(&tiger, &tiger_belief(0), 7).unwrap())
+    );
+}
+
 /// The share of `Left` in a set of states, and whether it lies within 4 SE of `p`.
 fn share_left(states: &[TigerState], p: f64) -> (f64, bool) {
     let n = states.len() as f64;

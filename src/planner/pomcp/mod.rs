@@ -117,6 +117,30 @@ pub struct Pomcp<P: Pomdp, R = ModelPolicy> {
     last: Option<PomcpStats>,
 }
 
+/// A copy of the planner as it stands: its configuration, rollout policy, tree and own
+/// belief (a fresh copy per worker in [`evaluate_in`](crate::pomdp::evaluate_in): build once
+/// with `?`, then `|| planner.clone()`).
+impl<P: Pomdp, R: Clone> Clone for Pomcp<P, R> {
+    fn clone(&self) -> Self {
+        Pomcp {
+            config: self.config,
+            rollout: self.rollout.clone(),
+            tree: self.tree.clone(),
+            root_is_current: self.root_is_current,
+            own: self.own.clone(),
+            previous: self.previous.clone(),
+            carried: self.carried.clone(),
+            pending: self.pending,
+            steps: self.steps,
+            cumulative: self.cumulative.clone(),
+            root_legal: self.root_legal.clone(),
+            legal_scratch: self.legal_scratch.clone(),
+            path: self.path.clone(),
+            last: self.last,
+        }
+    }
+}
+
 impl<P: Pomdp> Pomcp<P, ModelPolicy> {
     /// A planner with `config` whose rollouts follow the model's
     /// [`default_action`](Pomdp::default_action) hook, or random legal actions.

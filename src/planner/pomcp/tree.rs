@@ -32,7 +32,7 @@ pub(crate) struct ANode {
 }
 
 /// The arena. Node 0 is the root.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub(crate) struct Tree<O> {
     pub h: Vec<HNode<O>>,
     pub a: Vec<ANode>,
