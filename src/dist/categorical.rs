@@ -42,6 +42,11 @@ pub struct Categorical<T: Category = usize, R: Real = f64> {
     /// ([`Real::PLAIN`]): a categorical built once and scored many times (evidence in a query
     /// of thousands of particles) takes one logarithm per category, not one per score.
     log_probs: OnceLock<SmallVec<[f64; 8]>>,
+    /// `⌈cᵢ · 2⁵³⌉` for the cumulative probabilities cᵢ (summed in index order, as the scan
+    /// of a float draw sums them): a uniform `u = m · 2⁻⁵³` from the 53 top bits `m` of a
+    /// draw has `u < cᵢ` exactly when `m < ⌈cᵢ · 2⁵³⌉`, so a draw is compared as an integer,
+    /// with neither a float made of it nor a chain of additions.
+    thresholds: SmallVec<[u64; 8]>,
     _values: PhantomData<fn() -> T>,
 }
 
@@ -261,12 +266,45 @@ impl<T: Category, R: Real> Categorical<T, R> {
                 ),
             ));
         };
+        const TWO_53: f64 = (1u64 << 53) as f64;
+        let mut acc = 0.0;
+        // Only for plain numbers: a learner's categoricals (of dual numbers) are built anew at
+        // every step and scored, seldom drawn from, so they keep the float scan.
+        let thresholds = probs
+            .iter()
+            .take(if R::PLAIN { probs.len() } else { 0 })
+            .map(|p| {
+                acc += p.to_f64();
+                // acc is finite and at most about 1 (checked probabilities), so its scaled
+                // ceiling is an exact integer below 2⁶⁴.
+                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                let t = (acc * TWO_53).ceil().max(0.0) as u64;
+                t
+            })
+            .collect();
         Ok(Categorical {
             probs,
             last_value,
             log_probs: OnceLock::new(),
+            thresholds,
             _values: PhantomData,
         })
+    }
+
+    /// A draw by the float scan (what the thresholds of plain numbers stand for): the first
+    /// index whose cumulative probability exceeds a uniform `rng.random::<f64>()`.
+    fn sample_by_scan<G: rand::Rng + ?Sized>(&self, rng: &mut G) -> T {
+        let u: f64 = rng.random();
+        let mut acc = 0.0;
+        let mut index = self.last_value.index();
+        for (i, p) in self.probs.iter().enumerate() {
+            acc += p.to_f64();
+            if u < acc {
+                index = i;
+                break;
+            }
+        }
+        T::from_index(index).unwrap_or(self.last_value)
     }
 
     /// The probabilities, in index order.
@@ -288,14 +326,16 @@ impl<T: Category, R: Real> Distribution<R> for Categorical<T, R> {
     }
 
     fn sample<G: rand::Rng + ?Sized>(&self, rng: &mut G) -> T {
-        let u: f64 = rng.random();
-        let mut acc = 0.0;
+        if !R::PLAIN {
+            return self.sample_by_scan(rng);
+        }
+        // The draw `rng.random::<f64>()` makes, (x >> 11) · 2⁻⁵³, kept as its integer.
+        let m = rng.next_u64() >> 11;
         let mut index = self.last_value.index();
-        // The first index whose cumulative probability exceeds `u` has nonzero probability:
-        // the cumulative sum only grows at such indices.
-        for (i, p) in self.probs.iter().enumerate() {
-            acc += p.to_f64();
-            if u < acc {
+        // The first index whose cumulative probability exceeds the uniform has nonzero
+        // probability: the cumulative sum only grows at such indices.
+        for (i, &t) in self.thresholds.iter().enumerate() {
+            if m < t {
                 index = i;
                 break;
             }
@@ -478,6 +518,37 @@ mod tests {
         fn try_fill_bytes(&mut self, dst: &mut [u8]) -> std::result::Result<(), Self::Error> {
             dst.fill(self.0 as u8);
             Ok(())
+        }
+    }
+
+    #[test]
+    fn the_integer_draw_is_the_float_scan_s_for_every_draw() {
+        // At each threshold and its neighbours (in the draw's top 53 bits, with every low-bit
+        // pattern), at the ends, and at random draws: the same category as the float scan.
+        let cases: [&[f64]; 5] = [
+            &[0.25, 0.75],
+            &[0.0, 0.5, 0.4999999, 0.0],
+            &[0.1, 0.2, 0.3, 0.4],
+            &[1e-17, 0.3, 0.0, 0.7 - 1e-17],
+            &[0.1; 10],
+        ];
+        let mut rng = rng();
+        for probs in cases {
+            let d: Categorical = Categorical::new(probs).unwrap();
+            let mut draws = vec![0, u64::MAX, 1 << 11, (1 << 11) - 1];
+            for &t in &d.thresholds {
+                for m in [t.saturating_sub(1), t, t + 1] {
+                    draws.extend([m << 11, (m << 11) | 0x7ff]);
+                }
+            }
+            draws.extend((0..10_000).map(|_| rand::Rng::next_u64(&mut rng)));
+            for x in draws {
+                assert_eq!(
+                    d.sample(&mut ConstRng(x)),
+                    d.sample_by_scan(&mut ConstRng(x)),
+                    "{probs:?} at {x:#x}"
+                );
+            }
         }
     }
 
