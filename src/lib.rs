@@ -187,7 +187,7 @@ pub mod prelude {
     pub use crate::causal::{CausalProblem, CausalStep};
     pub use crate::dist::{
         Bernoulli, Beta, Categorical, Delta, Dirichlet, Distribution, Gamma, MultivariateNormal,
-        Normal, Param, Simplex, Support, Uniform, UniformInt,
+        Normal, Param, Simplex, Support, Uniform, UniformInt, try_array,
     };
     pub use crate::effects::{Assignment, Model, ModelExt, ModelInfo};
     pub use crate::error::{Error, Result};

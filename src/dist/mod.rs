@@ -15,6 +15,8 @@
 //! | [`Dirichlet`] | [`Simplex`] | continuous |
 //! | [`MultivariateNormal`] | `SVector<R, N>` | continuous |
 //! | [`Param`] | a real (`param!`: a parameter without a prior) | its current value |
+//!
+//! [`try_array`] builds a table of them (one per parent value) from a fallible constructor.
 
 use smallvec::SmallVec;
 
@@ -31,6 +33,7 @@ mod gamma;
 mod mvn;
 mod normal;
 mod param;
+mod table;
 mod uniform;
 mod uniform_int;
 mod validate;
@@ -46,6 +49,7 @@ pub use gamma::Gamma;
 pub use mvn::MultivariateNormal;
 pub use normal::Normal;
 pub use param::Param;
+pub use table::try_array;
 pub use uniform::Uniform;
 pub use uniform_int::UniformInt;
 
