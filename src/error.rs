@@ -332,6 +332,26 @@ pub enum Error {
 pub struct Pruning(());
 
 impl Error {
+    /// An [`Error::InvalidParameter`] with `edit` applied to its parameter and reason (to say
+    /// where the distribution was built); any other error as it is.
+    pub(crate) fn edit_parameter(self, edit: impl FnOnce(&mut String, &mut String)) -> Self {
+        match self {
+            Error::InvalidParameter {
+                dist,
+                mut param,
+                mut reason,
+            } => {
+                edit(&mut param, &mut reason);
+                Error::InvalidParameter {
+                    dist,
+                    param,
+                    reason,
+                }
+            }
+            other => other,
+        }
+    }
+
     /// The signal of an execution that the base runner stopped at probability zero (evidence,
     /// or an enumerated support point, of probability zero): a weight of zero, not a failure.
     /// The queries turn it into a zero weight; a loop of one's own over

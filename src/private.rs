@@ -77,18 +77,9 @@ fn no_value(addr: Addr) -> Error {
 #[cold]
 #[inline(never)]
 pub fn at_site<E: Into<Error>>(error: E, site: &'static SiteInfo, index: Index) -> Error {
-    match error.into() {
-        Error::InvalidParameter {
-            dist,
-            param,
-            reason,
-        } => Error::InvalidParameter {
-            dist,
-            param,
-            reason: format!("{reason} (at site `{}`)", Addr { site, index }),
-        },
-        other => other,
-    }
+    error.into().edit_parameter(|_, reason| {
+        *reason = format!("{reason} (at site `{}`)", Addr { site, index });
+    })
 }
 
 /// Converts an index expression to a component of a site index, without loss: the range

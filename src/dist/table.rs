@@ -48,22 +48,13 @@ where
 
 /// `e` with entry `i`'s index in front of its parameter, when it names one.
 fn at_entry(i: usize, e: Error) -> Error {
-    match e {
-        Error::InvalidParameter {
-            dist,
-            param,
-            reason,
-        } => Error::InvalidParameter {
-            dist,
-            param: if param.starts_with('[') {
-                format!("[{i}]{param}")
-            } else {
-                format!("[{i}].{param}")
-            },
-            reason,
-        },
-        other => other,
-    }
+    e.edit_parameter(|param, _| {
+        *param = if param.starts_with('[') {
+            format!("[{i}]{param}")
+        } else {
+            format!("[{i}].{param}")
+        };
+    })
 }
 
 #[cfg(test)]
