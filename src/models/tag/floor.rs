@@ -371,14 +371,17 @@ impl Floor {
 }
 
 /// `⌊c · 2⁵³⌋` as an integer (exact: scaling by a power of two and flooring lose nothing),
-/// the threshold on a draw's 53 top bits `m` that `c < m · 2⁻⁵³` exceeds; `u64::MAX` for a
-/// `c` no draw exceeds (one or more), 0 for a negative one.
+/// the threshold on a draw's 53 top bits `m` that `c < m · 2⁻⁵³` exceeds, for a cumulative
+/// probability `c ≥ 0`; `u64::MAX` for a `c` no draw exceeds (one or more, or NaN, which the
+/// float compare never counts either). The floor's sums are of its own probabilities (0.2 or
+/// a share of 0.8), so `c` is never negative; one would get 0, which differs from the float
+/// rule only at a draw of exactly 0.
 fn bits_threshold(c: f64) -> u64 {
     const TWO_53: f64 = (1u64 << 53) as f64;
-    if c >= 1.0 {
+    if c >= 1.0 || c.is_nan() {
         return u64::MAX;
     }
-    if c.is_nan() || c < 0.0 {
+    if c < 0.0 {
         return 0;
     }
     // c · 2⁵³ < 2⁵³, so it fits in a u64.
