@@ -12,6 +12,7 @@ use super::validate::{Indexed, invalid, non_negative};
 use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
+use crate::rng::unit_bits::{below_threshold, top_bits};
 use crate::value::Category;
 
 const NAME: &str = "Categorical";
@@ -266,7 +267,6 @@ impl<T: Category, R: Real> Categorical<T, R> {
                 ),
             ));
         };
-        const TWO_53: f64 = (1u64 << 53) as f64;
         let mut acc = 0.0;
         // Only for plain numbers: a learner's categoricals (of dual numbers) are built anew at
         // every step and scored, seldom drawn from, so they keep the float scan.
@@ -275,11 +275,7 @@ impl<T: Category, R: Real> Categorical<T, R> {
             .take(if R::PLAIN { probs.len() } else { 0 })
             .map(|p| {
                 acc += p.to_f64();
-                // acc is finite and at most about 1 (checked probabilities), so its scaled
-                // ceiling is an exact integer below 2⁶⁴.
-                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-                let t = (acc * TWO_53).ceil().max(0.0) as u64;
-                t
+                below_threshold(acc)
             })
             .collect();
         Ok(Categorical {
@@ -330,7 +326,7 @@ impl<T: Category, R: Real> Distribution<R> for Categorical<T, R> {
             return self.sample_by_scan(rng);
         }
         // The draw `rng.random::<f64>()` makes, (x >> 11) · 2⁻⁵³, kept as its integer.
-        let m = rng.next_u64() >> 11;
+        let m = top_bits(rng.next_u64());
         let mut index = self.last_value.index();
         // The first index whose cumulative probability exceeds the uniform has nonzero
         // probability: the cumulative sum only grows at such indices.

@@ -8,6 +8,7 @@
 use rand::SeedableRng;
 
 pub(crate) mod keys;
+pub(crate) mod unit_bits;
 
 /// The generator used for sampling sites.
 pub type SiteRng = rand::rngs::Xoshiro256PlusPlus;

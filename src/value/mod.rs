@@ -233,7 +233,8 @@ impl SiteValue for i64 {
 
 /// `SiteValue` (and, for the unsigned ones, `Category` with no fixed count, as `usize`) for
 /// the narrower integers: a sensor reading or a level is naturally a `u8`. A value out of the
-/// type's range is a wrong-type error at the site, never a wrapped number.
+/// type's range is an [`Error::OutOfRange`](crate::Error::OutOfRange) at the site, never a
+/// wrapped number.
 macro_rules! small_int_site_value {
     ($($t:ty),*) => {$(
         impl SiteValue for $t {
@@ -255,8 +256,16 @@ small_int_site_value!(u8, u16, u32, i8, i16, i32);
 /// The [`SiteValue::TYPE_NAME`]s of the integer site types: an integer value that one of them
 /// refuses is out of its range ([`Error::OutOfRange`](crate::Error::OutOfRange)), not of the
 /// wrong type.
-pub(crate) const INTEGER_TYPE_NAMES: [&str; 8] =
-    ["u8", "u16", "u32", "usize", "i8", "i16", "i32", "i64"];
+pub(crate) const INTEGER_TYPE_NAMES: [&str; 8] = [
+    <u8 as SiteValue>::TYPE_NAME,
+    <u16 as SiteValue>::TYPE_NAME,
+    <u32 as SiteValue>::TYPE_NAME,
+    <usize as SiteValue>::TYPE_NAME,
+    <i8 as SiteValue>::TYPE_NAME,
+    <i16 as SiteValue>::TYPE_NAME,
+    <i32 as SiteValue>::TYPE_NAME,
+    <i64 as SiteValue>::TYPE_NAME,
+];
 
 macro_rules! small_uint_category {
     ($($t:ty),*) => {$(

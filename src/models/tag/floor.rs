@@ -15,6 +15,7 @@ use smallvec::SmallVec;
 use crate::error::{Error, Result};
 use crate::pomdp::Transition;
 use crate::rng::SiteRng;
+use crate::rng::unit_bits::{above_threshold, top_bits};
 
 use super::TagState;
 
@@ -143,7 +144,7 @@ impl Floor {
                 let mut thresholds = [u64::MAX; 4];
                 let first = usize::from(*n).saturating_sub(1);
                 for (t, &c) in thresholds.iter_mut().zip(cum).take(first) {
-                    *t = bits_threshold(c);
+                    *t = above_threshold(c);
                 }
                 thresholds
             })
@@ -280,7 +281,7 @@ impl Floor {
     #[inline]
     pub fn sample_opponent_bits(&self, s: &TagState, x: u64) -> u8 {
         let i = s.rob as usize * self.cells.len() + s.opp as usize;
-        let m = x >> 11;
+        let m = top_bits(x);
         let mut j = 0;
         for &t in &self.opp_thresholds[i] {
             j += usize::from(t < m);
@@ -368,26 +369,6 @@ impl Floor {
             opp: (i % n) as u8,
         }
     }
-}
-
-/// `⌊c · 2⁵³⌋` as an integer (exact: scaling by a power of two and flooring lose nothing),
-/// the threshold on a draw's 53 top bits `m` that `c < m · 2⁻⁵³` exceeds, for a cumulative
-/// probability `c ≥ 0`; `u64::MAX` for a `c` no draw exceeds (one or more, or NaN, which the
-/// float compare never counts either). The floor's sums are of its own probabilities (0.2 or
-/// a share of 0.8), so `c` is never negative; one would get 0, which differs from the float
-/// rule only at a draw of exactly 0.
-fn bits_threshold(c: f64) -> u64 {
-    const TWO_53: f64 = (1u64 << 53) as f64;
-    if c >= 1.0 || c.is_nan() {
-        return u64::MAX;
-    }
-    if c < 0.0 {
-        return 0;
-    }
-    // c · 2⁵³ < 2⁵³, so it fits in a u64.
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let t = (c * TWO_53).floor() as u64;
-    t
 }
 
 #[cfg(test)]
