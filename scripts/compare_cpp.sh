@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Side-by-side AR-DESPOT: this crate's planner against the C++ AdaCompNUS/despot, at equal trial
-# budgets, one thread each, in interleaved pairs (C++, then ours), on Tag, RockSample(7,8) and
-# LaserTag (on the same floor: ours writes its map as the C++ parameter file) with the C++
-# examples' default bounds and settings (K = 500, D = 90, γ = 0.95, ξ = 0.95; Tag and LaserTag
-# λ = 0.01, RockSample λ = 0).
+# budgets, one thread each, in interleaved pairs (C++, then ours), on Tag, RockSample(7,8),
+# RockSample(11,11) and LaserTag (on the same floor: ours writes its map as the C++ parameter
+# file) with the C++ examples' default bounds and settings (K = 500, D = 90, γ = 0.95,
+# ξ = 0.95; Tag and LaserTag λ = 0.01, RockSample λ = 0).
 #
 #   scripts/compare_cpp.sh DESPOT_SOURCE [TRIALS] [RUNS] [PAIRS]
 #
@@ -14,7 +14,7 @@
 # changes), builds it with -DCMAKE_BUILD_TYPE=Release (its CMake sets no build type), builds our
 # `benchmarks` example in release mode, and prints, per problem and pair: mean discounted
 # return ± SE, total trials, process CPU seconds, trials per CPU-second, and peak RSS, then the
-# ratios ours / C++ (min / median / max over the pairs). PROBLEMS (default "tag rs78
+# ratios ours / C++ (min / median / max over the pairs). PROBLEMS (default "tag rs78 rs1111
 # lasertag") chooses the problems; SECOND_RUNS=N adds, per problem, N episodes per side at 1 s
 # per step and their trials per step. Needs cmake, g++, make, patch and GNU time
 # (/usr/bin/time).
@@ -45,7 +45,7 @@ fi
 cpp_tag="$work/build/examples/cpp_models/tag/despot_tag"
 cpp_rs="$work/build/examples/cpp_models/rock_sample/despot_rock_sample"
 cpp_lt="$work/build/examples/cpp_models/tag/despot_laser_tag"
-problems=${PROBLEMS:-tag rs78 lasertag}
+problems=${PROBLEMS:-tag rs78 rs1111 lasertag}
 
 # 2. Ours.
 (cd "$repo" && cargo build --release --example benchmarks >"$work/ours-build.log" 2>&1) \
@@ -70,15 +70,16 @@ cpp_cmd() {
   case $1 in
     tag) cmd=("$cpp_tag" --runs "$2" -t "$3" -p 0.01 -r "$4" --silence) ;;
     rs78) cmd=("$cpp_rs" --size 7 --number 8 --runs "$2" -t "$3" -r "$4" --silence) ;;
+    rs1111) cmd=("$cpp_rs" --size 11 --number 11 --runs "$2" -t "$3" -r "$4" --silence) ;;
     lasertag) cmd=("$cpp_lt" -m "$work/lasertag.map" --runs "$2" -t "$3" -p 0.01 -r "$4" --silence) ;;
-    *) echo "unknown problem $1 (use tag, rs78, lasertag)" >&2; exit 1 ;;
+    *) echo "unknown problem $1 (use tag, rs78, rs1111, lasertag)" >&2; exit 1 ;;
   esac
 }
 
 # The mean ± SE and the trials per step of our example's result row in $1.
 ours_row() {
   local line
-  line=$(grep -E '^\| (Tag|LaserTag|RockSample\(7,8\)) \| AR-DESPOT' "$1" | head -1) \
+  line=$(grep -E '^\| (Tag|LaserTag|RockSample\(7,8\)|RockSample\(11,11\)) \| AR-DESPOT' "$1" | head -1) \
     || { echo "no result row in our output $1" >&2; exit 1; }
   echo "$line" | awk -F'|' '{ split($4, a, "±"); gsub(/ /, "", a[1]); gsub(/ /, "", a[2]);
     gsub(/ /, "", $6); gsub(/ /, "", $9); print a[1], a[2], $6, $9 }'

@@ -123,6 +123,22 @@ impl BoundCtx<'static> {
 }
 
 impl BoundCtx<'_> {
+    /// The context of a child of the node, reached by action `a`: one level deeper.
+    ///
+    /// ```
+    /// use cardespot::planner::BoundCtx;
+    /// let child = BoundCtx::new(3, 90, 0.95, 0.01, 7).child(2);
+    /// assert_eq!((child.depth, child.last_action), (4, Some(2)));
+    /// ```
+    #[must_use]
+    pub fn child(mut self, a: usize) -> Self {
+        self.depth += 1;
+        self.last_action = Some(a);
+        self
+    }
+}
+
+impl BoundCtx<'_> {
     /// The random stream of `scenario` at `depth`, `crate::rng::stream(seed, scenario,
     /// depth)`: the one every step of that scenario at that depth uses, in the tree and in
     /// rollouts alike.
@@ -258,6 +274,91 @@ pub trait LowerBound<P: Pomdp> {
         ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<ValuedAction>;
+
+    /// [`value`](Self::value), and what `value` would return for the node's children under the
+    /// action it returns (and for their children under theirs, and so on), when the bound
+    /// computes those on the way: a rollout's first step is that action's expansion, and the
+    /// rest of the rollout is its children's rollouts.
+    ///
+    /// On return `children` is empty (the default, which only calls `value`), or its
+    /// [`children`](ChildBounds::children) hold one entry per observation group of the
+    /// survivors of `states` stepped with the returned action at `ctx.depth` on the scenario
+    /// streams, in order of first appearance (as the planner splits them), each with exactly
+    /// the [`ValuedAction`] that `value` returns for that group's particles at depth
+    /// `ctx.depth + 1` after that action; an entry's own children (if any are listed) are
+    /// the same for its group. DESPOT takes those nodes' lower bounds from here instead of
+    /// evaluating them again (after checking each one's observation and size).
+    ///
+    /// # Errors
+    /// As [`value`](Self::value).
+    fn value_with_children(
+        &mut self,
+        model: &P,
+        states: &[P::State],
+        ids: &[u32],
+        ctx: &BoundCtx<'_>,
+        children: &mut ChildBounds<P::Obs>,
+    ) -> Result<ValuedAction> {
+        children.clear();
+        self.value(model, states, ids, ctx)
+    }
+}
+
+/// The lower bound of one descendant of an evaluated node (see
+/// [`LowerBound::value_with_children`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChildBound<O> {
+    /// The observation on the edge into it.
+    pub obs: O,
+    /// How many particles it has.
+    pub len: u32,
+    /// What [`LowerBound::value`] returns for it.
+    pub bound: ValuedAction,
+    /// Its own children under `bound.action`: `nodes[first_child..first_child + n_children]`
+    /// of the same [`ChildBounds`] (none listed: not known).
+    pub first_child: u32,
+    /// How many of its children are listed.
+    pub n_children: u32,
+}
+
+/// The lower bounds of a node's descendants along its default policy, from
+/// [`LowerBound::value_with_children`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChildBounds<O> {
+    /// Every listed descendant; the node's own children are the first [`top`](Self::top).
+    pub nodes: Vec<ChildBound<O>>,
+    /// How many of `nodes` are the node's children.
+    pub top: u32,
+}
+
+impl<O> Default for ChildBounds<O> {
+    fn default() -> Self {
+        Self {
+            nodes: Vec::new(),
+            top: 0,
+        }
+    }
+}
+
+impl<O> ChildBounds<O> {
+    /// Lists nothing.
+    pub fn clear(&mut self) {
+        self.nodes.clear();
+        self.top = 0;
+    }
+
+    /// The node's children (empty when not known).
+    pub fn children(&self) -> &[ChildBound<O>] {
+        self.nodes.get(..self.top as usize).unwrap_or(&[])
+    }
+
+    /// The listed children of `child` (empty when not known, or out of range).
+    pub fn children_of(&self, child: &ChildBound<O>) -> &[ChildBound<O>] {
+        let start = child.first_child as usize;
+        self.nodes
+            .get(start..start + child.n_children as usize)
+            .unwrap_or(&[])
+    }
 }
 
 /// An upper bound on the value of a node.
@@ -591,13 +692,25 @@ impl<P: FinitePomdp> RolloutPolicy<P> for ModeMdpPolicy {
     }
 }
 
-/// A rollout group: particles `start..start + len` of a level, reached by action `last`.
+/// A rollout group: particles `start..start + len` of a level, reached by action `last`;
+/// `entry` is its own entry in the rollout's [`ChildBounds`] or, below the levels listed there,
+/// its deepest ancestor's ([`NO_ENTRY`] at the first level, or when nothing is listed).
 #[derive(Debug, Clone, Copy)]
 struct Group {
     start: u32,
     len: u32,
     last: Option<usize>,
+    entry: u32,
 }
+
+/// "No entry" in a rollout's [`ChildBounds`].
+const NO_ENTRY: u32 = u32::MAX;
+
+/// How many levels of a rollout's groups [`LowerBound::value_with_children`] lists: the
+/// node's children, grandchildren and great-grandchildren. (A node whose bound came from its
+/// parent's list gets its own children's from the same list; one level reused 13% of the
+/// particles a Tag search rolls out at its expansions, three 18%.)
+const CHILD_LEVELS: usize = 3;
 
 /// The default-policy lower bound: a **belief-level branching rollout** as in the C++ code.
 ///
@@ -610,6 +723,11 @@ struct Group {
 /// When the search's time budget runs out mid-rollout, the remaining particles get the
 /// trivial bound at once (still a valid lower bound), so a search overruns by at most one
 /// level of one rollout.
+///
+/// A rollout's levels after the first are its node's children's rollouts under its first
+/// action: [`LowerBound::value_with_children`] lists those children's values (and theirs, three
+/// levels deep), each summed as a rollout of its own would sum it, and DESPOT then does not
+/// roll those children out again.
 #[derive(Debug, Clone)]
 pub struct DefaultPolicyLowerBound<Pol, S, O> {
     /// The rollout policy.
@@ -623,6 +741,11 @@ pub struct DefaultPolicyLowerBound<Pol, S, O> {
     next_ids: Vec<u32>,
     next_groups: Vec<Group>,
     stepper: ParticleStepper<S, O>,
+    /// Per entry of the rollout's [`ChildBounds`]: its parent entry, its level (1 for the
+    /// node's children), and its particles left when the rollout stops at depth D.
+    entry_parent: Vec<u32>,
+    entry_level: Vec<u32>,
+    stop_counts: Vec<u32>,
 }
 
 impl<Pol, S, O> DefaultPolicyLowerBound<Pol, S, O> {
@@ -638,6 +761,9 @@ impl<Pol, S, O> DefaultPolicyLowerBound<Pol, S, O> {
             next_ids: Vec::new(),
             next_groups: Vec::new(),
             stepper: ParticleStepper::default(),
+            entry_parent: Vec::new(),
+            entry_level: Vec::new(),
+            stop_counts: Vec::new(),
         }
     }
 }
@@ -667,38 +793,97 @@ where
         ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> Result<ValuedAction> {
-        let floor = forever(model.best_worst_action().value, ctx.discount);
+        self.rollout(model, states, ids, ctx, None)
+    }
+
+    /// The rollout's levels after the first are exactly its children's rollouts (the same
+    /// particles in the same order, the same streams, depths and last action), so each group of
+    /// the first three levels also sums its own rollout, in the order a rollout of
+    /// its own adds the terms: a few additions per group. Not with `max_len` (a child's own
+    /// rollout would go one step deeper), nor when the time budget cut the rollout short.
+    fn value_with_children(
+        &mut self,
+        model: &P,
+        states: &[P::State],
+        ids: &[u32],
+        ctx: &BoundCtx<'_>,
+        children: &mut ChildBounds<P::Obs>,
+    ) -> Result<ValuedAction> {
+        children.clear();
+        if self.max_len.is_some() {
+            return self.rollout(model, states, ids, ctx, None);
+        }
+        self.rollout(model, states, ids, ctx, Some(children))
+    }
+}
+
+impl<Pol, S: Clone, O: Copy + Eq + std::hash::Hash> DefaultPolicyLowerBound<Pol, S, O> {
+    /// The rollout of [`LowerBound::value`], listing its first levels' groups in `out` when
+    /// given (see [`LowerBound::value_with_children`]).
+    fn rollout<P>(
+        &mut self,
+        model: &P,
+        states: &[S],
+        ids: &[u32],
+        ctx: &BoundCtx<'_>,
+        mut out: Option<&mut ChildBounds<O>>,
+    ) -> Result<ValuedAction>
+    where
+        P: Pomdp<State = S, Obs = O>,
+        Pol: RolloutPolicy<P>,
+    {
+        let worst = model.best_worst_action();
+        let floor = forever(worst.value, ctx.discount);
         let w = ctx.weight;
         self.cur_states.clear();
         self.cur_states.extend_from_slice(states);
         self.cur_ids.clear();
         self.cur_ids.extend_from_slice(ids);
         self.cur_groups.clear();
+        self.entry_parent.clear();
+        self.entry_level.clear();
         if !states.is_empty() {
             self.cur_groups.push(Group {
                 start: 0,
                 len: crate::cast::id32(states.len()),
                 last: ctx.last_action,
+                entry: NO_ENTRY,
             });
         }
         let mut first_action = None;
         let mut value = 0.0;
         let mut disc = 1.0;
+        // `entry_disc[j]`: the discount of the own rollouts of the level-j entries (γ^(level − j),
+        // multiplied up as a rollout of their own does).
+        let mut entry_disc = [1.0; CHILD_LEVELS + 1];
         let mut depth = ctx.depth;
         let mut steps = 0;
         while !self.cur_groups.is_empty() {
-            let stop = depth >= ctx.search_depth
-                || self.max_len.is_some_and(|m| steps >= m)
-                || ctx.expired();
+            let at_depth = depth >= ctx.search_depth;
+            let stop = at_depth || self.max_len.is_some_and(|m| steps >= m) || ctx.expired();
             if stop {
                 value += disc * w * self.cur_states.len() as f64 * floor;
+                if let Some(out) = out.as_deref_mut() {
+                    if at_depth {
+                        self.add_entries_floor(out, &entry_disc, w, floor);
+                    } else {
+                        out.clear();
+                    }
+                }
                 break;
             }
             self.next_states.clear();
             self.next_ids.clear();
             self.next_groups.clear();
+            // This level's groups get entries of their own (level `steps + 1`).
+            let listed = out.is_some() && steps < CHILD_LEVELS;
             for gi in 0..self.cur_groups.len() {
-                let Group { start, len, last } = self.cur_groups[gi];
+                let Group {
+                    start,
+                    len,
+                    last,
+                    entry,
+                } = self.cur_groups[gi];
                 let range = start as usize..(start + len) as usize;
                 let mut prng = ctx.lazy_policy_stream(self.cur_ids[range.start], depth);
                 let a = self.policy.action(
@@ -719,26 +904,105 @@ where
                     |id| ctx.stream(id, depth),
                 )?;
                 value += disc * w * rsum;
+                if let Some(out) = out.as_deref_mut() {
+                    // The group's entry and its ancestors' own rollouts take this step too.
+                    let mut e = entry;
+                    while e != NO_ENTRY {
+                        let level = self.entry_level[e as usize] as usize;
+                        let bound = &mut out.nodes[e as usize].bound;
+                        if level == steps {
+                            bound.action = a;
+                        }
+                        bound.value += entry_disc[level] * w * rsum;
+                        e = self.entry_parent[e as usize];
+                    }
+                }
                 let (next_groups, mut start) = (&mut self.next_groups, self.next_states.len());
+                let (parents, levels) = (&mut self.entry_parent, &mut self.entry_level);
+                let mut new_entries = if listed { out.as_deref_mut() } else { None };
+                let first_new = new_entries.as_ref().map_or(0, |o| o.nodes.len());
                 self.stepper
-                    .split_into(&mut self.next_states, &mut self.next_ids, |_, len| {
+                    .split_into(&mut self.next_states, &mut self.next_ids, |obs, len| {
+                        let child_entry = match new_entries.as_deref_mut() {
+                            Some(o) => {
+                                o.nodes.push(ChildBound {
+                                    obs,
+                                    len,
+                                    bound: ValuedAction {
+                                        action: worst.action,
+                                        value: 0.0,
+                                    },
+                                    first_child: 0,
+                                    n_children: 0,
+                                });
+                                parents.push(entry);
+                                levels.push(crate::cast::id32(steps + 1));
+                                crate::cast::id32(o.nodes.len() - 1)
+                            }
+                            None => entry,
+                        };
                         next_groups.push(Group {
                             start: crate::cast::id32(start),
                             len,
                             last: Some(a),
+                            entry: child_entry,
                         });
                         start += len as usize;
                     });
+                if let Some(o) = new_entries {
+                    let n = crate::cast::id32(o.nodes.len() - first_new);
+                    match o.nodes.get_mut(entry as usize) {
+                        Some(parent) => {
+                            parent.first_child = crate::cast::id32(first_new);
+                            parent.n_children = n;
+                        }
+                        None => o.top = n,
+                    }
+                }
             }
             std::mem::swap(&mut self.cur_states, &mut self.next_states);
             std::mem::swap(&mut self.cur_ids, &mut self.next_ids);
             std::mem::swap(&mut self.cur_groups, &mut self.next_groups);
             disc *= ctx.discount;
+            // The entries of levels 1..=steps have taken a step of their own.
+            for d in entry_disc.iter_mut().take(steps + 1).skip(1) {
+                *d *= ctx.discount;
+            }
             depth += 1;
             steps += 1;
         }
-        let action = first_action.unwrap_or_else(|| model.best_worst_action().action);
+        let action = first_action.unwrap_or(worst.action);
         Ok(ValuedAction { action, value })
+    }
+
+    /// Adds to each listed entry's value the trivial bound of its particles still in the
+    /// rollout when it stops at depth D, as a rollout of its own does (γ^(level − j)·w·n·floor).
+    fn add_entries_floor(
+        &mut self,
+        out: &mut ChildBounds<O>,
+        entry_disc: &[f64; CHILD_LEVELS + 1],
+        w: f64,
+        floor: f64,
+    ) {
+        self.stop_counts.clear();
+        self.stop_counts.resize(out.nodes.len(), 0);
+        for g in &self.cur_groups {
+            let mut e = g.entry;
+            while e != NO_ENTRY {
+                self.stop_counts[e as usize] += g.len;
+                e = self.entry_parent[e as usize];
+            }
+        }
+        for ((node, &n), &level) in out
+            .nodes
+            .iter_mut()
+            .zip(&self.stop_counts)
+            .zip(&self.entry_level)
+        {
+            if n > 0 {
+                node.bound.value += entry_disc[level as usize] * w * f64::from(n) * floor;
+            }
+        }
     }
 }
 

@@ -14,7 +14,8 @@ pub use inspect::NodeView;
 
 use crate::error::Result;
 use crate::planner::bounds::{
-    DefaultPolicyLowerBound, LowerBound, MdpUpperBound, RandomPolicy, UpperBound,
+    ChildBound, ChildBounds, DefaultPolicyLowerBound, LowerBound, MdpUpperBound, RandomPolicy,
+    UpperBound,
 };
 use crate::planner::config::DespotConfig;
 use crate::planner::scenarios::ScenarioStreams;
@@ -58,6 +59,9 @@ pub struct SearchStats {
     /// policy. [`CrossedBounds::Refuse`](crate::planner::CrossedBounds::Refuse) makes the
     /// first one an error instead.
     pub bounds_crossed: usize,
+    /// Belief nodes whose lower bound came from an ancestor's rollout
+    /// ([`LowerBound::value_with_children`]) instead of a rollout of their own.
+    pub reused_lower_bounds: usize,
 }
 
 /// The AR-DESPOT planner, generic over the model and both bounds (statically dispatched).
@@ -102,6 +106,11 @@ pub struct Despot<P: Pomdp, L, U> {
     /// The particles of the children being created, while their bounds are computed.
     child_states: Vec<P::State>,
     child_ids: Vec<u32>,
+    /// The lower bounds of the children of created nodes under their default actions, as the
+    /// nodes' rollouts found them (each node's a slice, `BeliefNode::child_bounds`).
+    child_bounds: Vec<ChildBound<P::Obs>>,
+    /// One node's rollout's, while its bounds are computed.
+    new_child_bounds: ChildBounds<P::Obs>,
     /// The legal actions of the node being expanded.
     legal: Vec<usize>,
     /// γ^d for d = 0..=D, for the discount `discount` of the model last searched.
@@ -116,6 +125,8 @@ pub struct Despot<P: Pomdp, L, U> {
     last: Option<SearchStats>,
     /// Nodes of this search whose bounds crossed (see [`SearchStats::bounds_crossed`]).
     crossed: usize,
+    /// Nodes of this search whose lower bound was listed by an ancestor's rollout.
+    reused: usize,
 }
 
 /// A copy of the planner with its bounds, configuration and scratch space (the model need not
@@ -135,6 +146,8 @@ impl<P: Pomdp, L: Clone, U: Clone> Clone for Despot<P, L, U> {
             stepper: self.stepper.clone(),
             child_states: self.child_states.clone(),
             child_ids: self.child_ids.clone(),
+            child_bounds: self.child_bounds.clone(),
+            new_child_bounds: self.new_child_bounds.clone(),
             legal: self.legal.clone(),
             discounts: self.discounts.clone(),
             discount: self.discount,
@@ -144,6 +157,7 @@ impl<P: Pomdp, L: Clone, U: Clone> Clone for Despot<P, L, U> {
             deadline: self.deadline,
             last: self.last,
             crossed: self.crossed,
+            reused: self.reused,
         }
     }
 }
@@ -171,6 +185,8 @@ where
             stepper: ParticleStepper::default(),
             child_states: Vec::new(),
             child_ids: Vec::new(),
+            child_bounds: Vec::new(),
+            new_child_bounds: ChildBounds::default(),
             legal: Vec::new(),
             discounts: Vec::new(),
             discount: f64::NAN,
@@ -180,6 +196,7 @@ where
             deadline: None,
             last: None,
             crossed: 0,
+            reused: 0,
         })
     }
 

@@ -7,7 +7,7 @@ use std::time::Instant;
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::planner::bounds::{BoundCtx, BoundSetup, LowerBound, UpperBound};
+use crate::planner::bounds::{BoundCtx, BoundSetup, ChildBound, LowerBound, UpperBound};
 use crate::planner::config::{Budget, CrossedBounds, check_actions};
 use crate::planner::despot::tree::{BeliefId, Tree};
 use crate::planner::despot::{Despot, SearchStats};
@@ -90,6 +90,7 @@ where
         };
         self.tree.clear(self.config.lambda);
         self.crossed = 0;
+        self.reused = 0;
         self.states.clear();
         self.ids.clear();
         // The scenario streams (the C++ code's K × D `RandomStreams`, derived on demand).
@@ -104,7 +105,8 @@ where
         self.states.append(&mut self.sample);
         self.ids.extend(0..crate::cast::id32(k));
         let root = self.tree.push_root(crate::cast::id32(k));
-        self.init_bounds(model, root, Particles::Arena)?;
+        self.child_bounds.clear();
+        self.init_bounds(model, root, Particles::Arena, None)?;
 
         let mut trials = 0u64;
         let mut max_trial_depth = 0;
@@ -137,6 +139,7 @@ where
             root_default: root.default_value,
             action_lower,
             bounds_crossed: self.crossed,
+            reused_lower_bounds: self.reused,
         };
         self.last = Some(stats);
         Ok(stats)
@@ -166,8 +169,16 @@ where
         }
     }
 
-    /// Initialises the bounds of the fresh node `v` from its particles.
-    fn init_bounds(&mut self, model: &P, v: BeliefId, at: Particles) -> Result<()> {
+    /// Initialises the bounds of the fresh node `v` from its particles; its lower bound is
+    /// `known` when its parent's rollout gave it, and is evaluated (with its children's, kept
+    /// for its expansion) otherwise.
+    fn init_bounds(
+        &mut self,
+        model: &P,
+        v: BeliefId,
+        at: Particles,
+        known: Option<ChildBound<P::Obs>>,
+    ) -> Result<()> {
         let node = &self.tree[v];
         let depth = node.depth as usize;
         let (states, ids) = match at {
@@ -192,7 +203,19 @@ where
             deadline: self.deadline,
             streams: Some(&self.streams),
         };
-        let lb = self.lower.value(model, states, ids, &ctx)?;
+        let lb = match known {
+            Some(b) => {
+                self.reused += 1;
+                b.bound
+            }
+            None => self.lower.value_with_children(
+                model,
+                states,
+                ids,
+                &ctx,
+                &mut self.new_child_bounds,
+            )?,
+        };
         if !lb.value.is_finite() {
             return Err(Error::NonFiniteBound {
                 bound: "lower bound",
@@ -213,6 +236,22 @@ where
         let node = &mut self.tree[v];
         node.default_value = disc * lb.value;
         node.default_action = crate::cast::id32(lb.action);
+        match known {
+            // Its children's bounds, if listed, are in the same list.
+            Some(b) => (node.child_bounds, node.n_child_bounds) = (b.first_child, b.n_children),
+            None => {
+                // The rollout's list joins the search's, its indices shifted to match.
+                let base = crate::cast::id32(self.child_bounds.len());
+                let new = &self.new_child_bounds;
+                node.child_bounds = base;
+                node.n_child_bounds = new.top.min(crate::cast::id32(new.nodes.len()));
+                self.child_bounds
+                    .extend(new.nodes.iter().map(|b| ChildBound {
+                        first_child: b.first_child.saturating_add(base),
+                        ..*b
+                    }));
+            }
+        }
         node.lower = node.default_value;
         node.util = disc * ub;
         node.upper = disc * ub - lambda;
@@ -271,15 +310,35 @@ where
                 });
             // The action node comes before its children's bounds: a rollout reads its action.
             self.tree.push_action(v, a, reward, first_child);
+            let known = self.known_child_bounds(v, a, first_child);
             let mut offset = 0;
-            for c in first_child.0..self.tree.next_belief().0 {
+            for (i, c) in (first_child.0..self.tree.next_belief().0).enumerate() {
                 let c = BeliefId(c);
-                self.init_bounds(model, c, Particles::Scratch(offset))?;
+                let lb = known.map(|start| self.child_bounds[start + i]);
+                self.init_bounds(model, c, Particles::Scratch(offset), lb)?;
                 offset += self.tree[c].len as usize;
             }
             self.tree.sum_children(q);
         }
         Ok(())
+    }
+
+    /// Where the lower bounds of `v`'s new children under action `a` (the nodes from
+    /// `first_child` on) start in `child_bounds`, if they are listed there: `a` is `v`'s
+    /// default action, and its children are the listed observation groups, of the same sizes.
+    fn known_child_bounds(&self, v: BeliefId, a: usize, first_child: BeliefId) -> Option<usize> {
+        let node = &self.tree[v];
+        let n = self.tree.next_belief().0 - first_child.0;
+        if node.default_action as usize != a || node.n_child_bounds != n || n == 0 {
+            return None;
+        }
+        let start = node.child_bounds as usize;
+        let known = self.child_bounds.get(start..start + n as usize)?;
+        let same = (first_child.0..).zip(known).all(|(c, b)| {
+            let c = &self.tree[BeliefId(c)];
+            c.obs == Some(b.obs) && c.len == b.len
+        });
+        same.then_some(start)
     }
 
     /// Stores the particles of `v` in the arena if they are not there yet, by re-stepping its

@@ -59,6 +59,11 @@ pub(crate) struct BeliefNode<O> {
     pub(crate) default_value: f64,
     /// The default policy's first action.
     pub(crate) default_action: u32,
+    /// Where the lower bounds of the children under `default_action` start in the search's
+    /// list of them (see `LowerBound::value_with_children`), and how many there are (0: not
+    /// known).
+    pub(crate) child_bounds: u32,
+    pub(crate) n_child_bounds: u32,
     first_q: u32,
     n_q: u32,
 }
@@ -95,6 +100,8 @@ impl<O> BeliefNode<O> {
             util: 0.0,
             default_value: 0.0,
             default_action: 0,
+            child_bounds: 0,
+            n_child_bounds: 0,
             first_q: NONE,
             n_q: 0,
         }
