@@ -1,4 +1,5 @@
-//! A model run under a handler stack allocates nothing: counted with a global allocator.
+//! A model run under a handler stack allocates nothing, nor does a DESPOT search once its arenas
+//! have grown: counted with a global allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -84,4 +85,32 @@ fn model_runs_under_handler_stacks_do_not_allocate() {
         }
     });
     assert_eq!(n, 0, "traced runs allocated {n} times");
+}
+
+#[test]
+fn a_despot_search_allocates_nothing_once_its_arenas_have_grown() {
+    use cardespot::models::tag::Tag;
+    use cardespot::planner::{Budget, Despot, DespotConfig};
+    use cardespot::pomdp::{ParticleBelief, Pomdp};
+
+    let tag = Tag::new();
+    let bounds = tag.bounds().unwrap();
+    let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
+    let cfg = DespotConfig {
+        scenarios: 200,
+        budget: Budget::Trials(100),
+        ..DespotConfig::default()
+    };
+    let mut planner = Despot::new(cfg, bounds.lower, bounds.upper).unwrap();
+    // The same searches again build the same trees: the arenas (nodes, particles, the lists of
+    // rollout children's bounds, the rollouts' scratch) already have room for them.
+    for seed in 0..3 {
+        planner.search(&tag, &belief, seed).unwrap();
+    }
+    let n = allocations(|| {
+        for seed in 0..3 {
+            std::hint::black_box(planner.search(&tag, &belief, seed).unwrap());
+        }
+    });
+    assert_eq!(n, 0, "repeated searches allocated {n} times");
 }

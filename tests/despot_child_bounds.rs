@@ -3,6 +3,7 @@
 //! `value` returns for them; DESPOT takes those lower bounds instead of rolling the children
 //! out again, and every tree stays what it was without them.
 
+use cardespot::models::rocksample::RockSample;
 use cardespot::models::tag::{LaserTag, Tag, TagState};
 use cardespot::models::tiger::Tiger;
 use cardespot::planner::{
@@ -11,10 +12,10 @@ use cardespot::planner::{
 };
 use cardespot::pomdp::{ParticleBelief, Pomdp, ValuedAction, solve_mdp};
 
-/// A lower bound that only has `value`: the trait's default `value_with_children` lists no
-/// children, so a search evaluates every child itself.
+/// A lower bound that only has `value`, counting its calls: the trait's default
+/// `value_with_children` lists no children, so a search evaluates every child itself.
 #[derive(Debug, Clone)]
-struct ValueOnly<L>(L);
+struct ValueOnly<L>(L, usize);
 
 impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for ValueOnly<L> {
     fn prepare(&mut self, model: &P, setup: &BoundSetup) -> cardespot::Result<()> {
@@ -28,56 +29,163 @@ impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for ValueOnly<L> {
         ids: &[u32],
         ctx: &BoundCtx<'_>,
     ) -> cardespot::Result<ValuedAction> {
+        self.1 += 1;
         self.0.value(model, states, ids, ctx)
+    }
+}
+
+/// The bound itself, counting its evaluations, with its lists as they are or altered.
+#[derive(Debug, Clone)]
+struct Listing<L> {
+    bound: L,
+    calls: usize,
+    lists: Lists,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Lists {
+    AsTheyAre,
+    /// The node's children only: none of theirs.
+    ChildrenOnly,
+    /// Indices and sizes scrambled (a user's bound may fill the public fields with anything).
+    Scrambled,
+}
+
+impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for Listing<L> {
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> cardespot::Result<()> {
+        self.bound.prepare(model, setup)
+    }
+
+    fn value(
+        &mut self,
+        model: &P,
+        states: &[P::State],
+        ids: &[u32],
+        ctx: &BoundCtx<'_>,
+    ) -> cardespot::Result<ValuedAction> {
+        self.calls += 1;
+        self.bound.value(model, states, ids, ctx)
+    }
+
+    fn value_with_children(
+        &mut self,
+        model: &P,
+        states: &[P::State],
+        ids: &[u32],
+        ctx: &BoundCtx<'_>,
+        children: &mut ChildBounds<P::Obs>,
+    ) -> cardespot::Result<ValuedAction> {
+        self.calls += 1;
+        let v = self
+            .bound
+            .value_with_children(model, states, ids, ctx, children)?;
+        if self.lists == Lists::ChildrenOnly {
+            for c in &mut children.nodes {
+                c.n_children = 0;
+            }
+        }
+        if self.lists == Lists::Scrambled {
+            let n = children.nodes.len() as u32;
+            for (i, c) in children.nodes.iter_mut().enumerate() {
+                match (self.calls + i) % 4 {
+                    0 => c.first_child = u32::MAX - 1,
+                    1 => c.n_children = u32::MAX,
+                    2 => (c.first_child, c.n_children) = (n.saturating_sub(1), 5),
+                    _ => c.len += 1,
+                }
+            }
+            children.top = [u32::MAX, children.top, children.top + 1][self.calls % 3];
+        }
+        Ok(v)
     }
 }
 
 fn strip(s: SearchStats) -> SearchStats {
     SearchStats {
         elapsed: Default::default(),
+        reused_lower_bounds: 0,
         ..s
     }
 }
 
-/// Searches `belief` with `lower` and with `ValueOnly(lower)` at several seeds and budgets:
-/// the same statistics and the same nodes, bit for bit.
-fn same_trees<P, L, U>(model: &P, belief: &ParticleBelief<P::State>, lower: L, upper: U)
+/// Searches `belief` with `lower` and with `ValueOnly(lower)` at several depths, scenario
+/// counts, seeds and budgets (two searches per planner, the second reusing its arena): the
+/// same statistics and the same nodes, bit for bit, and every bound the first did not evaluate
+/// is one it reused. Returns how many it reused.
+fn same_trees<P, L, U>(model: &P, belief: &ParticleBelief<P::State>, lower: L, upper: U) -> usize
 where
     P: Pomdp,
     L: LowerBound<P> + Clone,
     U: UpperBound<P> + Clone,
 {
-    for (trials, seed) in [(1, 3), (30, 4), (150, 5)] {
-        let cfg = DespotConfig {
-            scenarios: 200,
-            budget: Budget::Trials(trials),
-            ..DespotConfig::default()
-        };
-        let mut reusing = Despot::new(cfg, lower.clone(), upper.clone()).unwrap();
-        let mut plain = Despot::new(cfg, ValueOnly(lower.clone()), upper.clone()).unwrap();
-        let a = strip(reusing.search(model, belief, seed).unwrap());
-        let b = strip(plain.search(model, belief, seed).unwrap());
-        // Past the root's first expansion, some children's bounds come from the rollouts.
-        assert_eq!(b.reused_lower_bounds, 0);
-        assert!(a.reused_lower_bounds > 0, "{trials} trials, seed {seed}");
-        let a = SearchStats {
-            reused_lower_bounds: 0,
-            ..a
-        };
-        assert_eq!(a, b, "{trials} trials, seed {seed}");
-        assert!(
-            reusing.nodes().eq(plain.nodes()),
-            "{trials} trials, seed {seed}"
-        );
+    let mut reused = 0;
+    for (depth, scenarios) in [(3, 1), (4, 50), (90, 1), (90, 200)] {
+        for (trials, seed) in [(1, 3), (30, 4), (150, 5)] {
+            let cfg = DespotConfig {
+                scenarios,
+                depth,
+                budget: Budget::Trials(trials),
+                ..DespotConfig::default()
+            };
+            let listing = Listing {
+                bound: lower.clone(),
+                calls: 0,
+                lists: Lists::AsTheyAre,
+            };
+            let mut reusing = Despot::new(cfg, listing, upper.clone()).unwrap();
+            let mut plain = Despot::new(cfg, ValueOnly(lower.clone(), 0), upper.clone()).unwrap();
+            for seed in [seed, seed + 100] {
+                let what = format!("D {depth}, K {scenarios}, {trials} trials, seed {seed}");
+                let before = (reusing.lower_bound().calls, plain.lower_bound().1);
+                let a = reusing.search(model, belief, seed).unwrap();
+                let b = plain.search(model, belief, seed).unwrap();
+                assert_eq!(b.reused_lower_bounds, 0);
+                assert_eq!(strip(a), strip(b), "{what}");
+                assert!(reusing.nodes().eq(plain.nodes()), "{what}");
+                // Every bound the reusing search did not evaluate, it took from a list.
+                let evaluated = reusing.lower_bound().calls - before.0;
+                let plain_evaluated = plain.lower_bound().1 - before.1;
+                assert_eq!(plain_evaluated - evaluated, a.reused_lower_bounds, "{what}");
+                reused += a.reused_lower_bounds;
+            }
+        }
     }
+    reused
 }
-
 #[test]
 fn tag_trees_are_the_same_with_the_listed_children() {
     let tag = Tag::new();
     let bounds = tag.bounds().unwrap();
     let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
-    same_trees(&tag, &belief, bounds.lower, bounds.upper);
+    assert!(same_trees(&tag, &belief, bounds.lower, bounds.upper) > 0);
+}
+
+#[test]
+fn a_child_whose_bound_was_listed_takes_its_own_childrens_from_the_list() {
+    // The lists go three levels deep: cut to the node's children alone, fewer bounds are reused
+    // (a child whose bound came from a list then has no list for its own children).
+    let tag = Tag::new();
+    let bounds = tag.bounds().unwrap();
+    let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
+    let cfg = DespotConfig {
+        scenarios: 200,
+        budget: Budget::Trials(150),
+        ..DespotConfig::default()
+    };
+    let reused = |lists| {
+        let listing = Listing {
+            bound: bounds.lower.clone(),
+            calls: 0,
+            lists,
+        };
+        let mut planner = Despot::new(cfg, listing, bounds.upper.clone()).unwrap();
+        planner
+            .search(&tag, &belief, 5)
+            .unwrap()
+            .reused_lower_bounds
+    };
+    let (deep, shallow) = (reused(Lists::AsTheyAre), reused(Lists::ChildrenOnly));
+    assert!(shallow > 0 && deep > shallow, "{deep} against {shallow}");
 }
 
 #[test]
@@ -85,20 +193,51 @@ fn laser_tag_trees_are_the_same_with_the_listed_children() {
     let m = LaserTag::new();
     let bounds = m.bounds().unwrap();
     let belief = ParticleBelief::from_weighted(m.initial_belief()).unwrap();
-    same_trees(&m, &belief, bounds.lower, bounds.upper);
+    assert!(same_trees(&m, &belief, bounds.lower, bounds.upper) > 0);
 }
 
 #[test]
-fn tiger_trees_are_the_same_with_random_rollouts() {
+fn rock_sample_and_tiger_trees_are_the_same_with_random_rollouts() {
+    // RockSample's exit ends episodes: rollouts whose particles leave before depth D.
+    let rs = RockSample::new(4, 4).unwrap();
+    let belief = ParticleBelief::from_weighted(rs.initial_belief()).unwrap();
+    let upper = MdpUpperBound::new(&rs).unwrap();
+    let lower = DefaultPolicyLowerBound::new(RandomPolicy);
+    assert!(same_trees(&rs, &belief, lower, upper) > 0);
     let tiger = Tiger::default();
     let belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();
     let upper = MdpUpperBound::new(&tiger).unwrap();
-    same_trees(
-        &tiger,
-        &belief,
-        DefaultPolicyLowerBound::new(RandomPolicy),
-        upper,
-    );
+    let lower = DefaultPolicyLowerBound::new(RandomPolicy);
+    assert!(same_trees(&tiger, &belief, lower, upper) > 0);
+}
+
+#[test]
+fn scrambled_lists_are_checked_not_trusted() {
+    // Out-of-range indices and sizes, wrong lengths: the search checks each listed child's
+    // observation and size and falls back on evaluating it; no panic, no wrong tree.
+    let tag = Tag::new();
+    let bounds = tag.bounds().unwrap();
+    let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
+    for seed in 0..10 {
+        let cfg = DespotConfig {
+            scenarios: 100,
+            depth: 6,
+            budget: Budget::Trials(100),
+            ..DespotConfig::default()
+        };
+        let listing = Listing {
+            bound: bounds.lower.clone(),
+            calls: 0,
+            lists: Lists::Scrambled,
+        };
+        let mut scrambled = Despot::new(cfg, listing, bounds.upper.clone()).unwrap();
+        let plain_bound = ValueOnly(bounds.lower.clone(), 0);
+        let mut plain = Despot::new(cfg, plain_bound, bounds.upper.clone()).unwrap();
+        let a = scrambled.search(&tag, &belief, seed).unwrap();
+        let b = plain.search(&tag, &belief, seed).unwrap();
+        assert_eq!(strip(a), strip(b), "seed {seed}");
+        assert!(scrambled.nodes().eq(plain.nodes()), "seed {seed}");
+    }
 }
 
 /// A child: its observation, its particles' states and scenarios.

@@ -287,7 +287,9 @@ pub trait LowerBound<P: Pomdp> {
     /// the [`ValuedAction`] that `value` returns for that group's particles at depth
     /// `ctx.depth + 1` after that action; an entry's own children (if any are listed) are
     /// the same for its group. DESPOT takes those nodes' lower bounds from here instead of
-    /// evaluating them again (after checking each one's observation and size).
+    /// evaluating them again (after checking each one's observation and size). With a time
+    /// budget, a listed value is a whole rollout where one of the child's own might have been
+    /// cut short by the deadline (a lower bound all the same).
     ///
     /// # Errors
     /// As [`value`](Self::value).
@@ -519,6 +521,12 @@ impl<P: FinitePomdp> UpperBound<P> for MdpUpperBound {
 }
 
 /// A policy for default-policy rollouts: one action for all the particles of a node.
+///
+/// The action should be a function of the arguments (and of what the policy draws from `rng`),
+/// not of the policy's own earlier calls: DESPOT takes a rollout's later levels as its node's
+/// children's rollouts ([`LowerBound::value_with_children`]), which gives the tree that rolling
+/// each child out on its own gives only if the same particles always get the same action. (A
+/// policy that keeps state across calls still gives valid lower bounds, only other ones.)
 pub trait RolloutPolicy<P: Pomdp> {
     /// Checks that the policy fits `model` before a search (called through
     /// [`DefaultPolicyLowerBound`]'s [`LowerBound::prepare`], and by POMCP at the start of a
@@ -710,7 +718,7 @@ const NO_ENTRY: u32 = u32::MAX;
 /// node's children, grandchildren and great-grandchildren. (A node whose bound came from its
 /// parent's list gets its own children's from the same list; one level reused 13% of the
 /// particles a Tag search rolls out at its expansions, three 18%.)
-const CHILD_LEVELS: usize = 3;
+pub(crate) const CHILD_LEVELS: usize = 3;
 
 /// The default-policy lower bound: a **belief-level branching rollout** as in the C++ code.
 ///
@@ -782,6 +790,15 @@ where
         }
         for v in [&mut self.cur_ids, &mut self.next_ids] {
             v.reserve(setup.scenarios.saturating_sub(v.len()));
+        }
+        // A level holds at most K groups, so a rollout lists at most CHILD_LEVELS · K entries.
+        let entries = setup.scenarios.saturating_mul(CHILD_LEVELS);
+        for v in [
+            &mut self.entry_parent,
+            &mut self.entry_level,
+            &mut self.stop_counts,
+        ] {
+            v.reserve(entries.saturating_sub(v.len()));
         }
         Ok(())
     }
@@ -1016,6 +1033,39 @@ mod tests {
     use crate::models::tag::{Tag, TagState};
     use crate::pomdp::{FinitePomdp, MdpSolution};
     use crate::rng::SiteRng;
+
+    #[test]
+    fn a_rollout_cut_short_by_the_deadline_lists_no_children() {
+        use super::{BoundCtx, ChildBounds, DefaultPolicyLowerBound, LowerBound};
+        let tag = Tag::new();
+        let mdp = Arc::new(crate::pomdp::solve_mdp(&tag, 1e-9, 100_000).unwrap());
+        let mut bound = DefaultPolicyLowerBound::new(ModeMdpPolicy::new(mdp));
+        let states: Vec<TagState> = (0..20)
+            .map(|i| TagState {
+                rob: i,
+                opp: 20 - i,
+            })
+            .collect();
+        let ids: Vec<u32> = (0..20).collect();
+        let mut list = ChildBounds::default();
+        let ctx = BoundCtx::new(0, 90, 0.95, 0.05, 3);
+        bound
+            .value_with_children(&tag, &states, &ids, &ctx, &mut list)
+            .unwrap();
+        assert!(!list.children().is_empty());
+        // A deadline already passed: the trivial bound at once, and no list.
+        let ctx = BoundCtx {
+            deadline: Some(std::time::Instant::now()),
+            ..ctx
+        };
+        let v = bound
+            .value_with_children(&tag, &states, &ids, &ctx, &mut list)
+            .unwrap();
+        assert!(list.children().is_empty() && list.nodes.is_empty());
+        let floor =
+            crate::pomdp::model::forever(crate::pomdp::Pomdp::best_worst_action(&tag).value, 0.95);
+        assert!((v.value - 0.05 * 20.0 * floor).abs() < 1e-9, "{}", v.value);
+    }
 
     /// The C++ rule written plainly: the first state, in particle order, whose count exceeds
     /// every count before it.

@@ -68,7 +68,8 @@ pub struct SearchStats {
 ///
 /// The tree lives in an arena (`Vec`s of nodes, and one `Vec` of particle states and one of
 /// scenario indices that nodes slice into) reused from search to search: after warm-up a
-/// search allocates only when the tree outgrows every earlier one.
+/// search allocates only when the tree (or the list of lower bounds its rollouts gave for
+/// nodes not yet created, `LowerBound::value_with_children`) outgrows every earlier one.
 ///
 /// ```
 /// use cardespot::models::tiger::Tiger;
@@ -229,6 +230,16 @@ where
     /// The configuration.
     pub fn config(&self) -> &DespotConfig {
         &self.config
+    }
+
+    /// The lower bound (with whatever state it keeps between searches).
+    pub fn lower_bound(&self) -> &L {
+        &self.lower
+    }
+
+    /// The upper bound.
+    pub fn upper_bound(&self) -> &U {
+        &self.upper
     }
 
     /// The statistics of the last search.

@@ -7,7 +7,9 @@ use std::time::Instant;
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::planner::bounds::{BoundCtx, BoundSetup, ChildBound, LowerBound, UpperBound};
+use crate::planner::bounds::{
+    BoundCtx, BoundSetup, CHILD_LEVELS, ChildBound, LowerBound, UpperBound,
+};
 use crate::planner::config::{Budget, CrossedBounds, check_actions};
 use crate::planner::despot::tree::{BeliefId, Tree};
 use crate::planner::despot::{Despot, SearchStats};
@@ -55,6 +57,11 @@ where
         };
         self.lower.prepare(model, &setup)?;
         self.upper.prepare(model, &setup)?;
+        // The most entries a rollout lists (see `DefaultPolicyLowerBound`): CHILD_LEVELS levels
+        // of at most K groups.
+        let entries = self.config.scenarios.saturating_mul(CHILD_LEVELS);
+        let nodes = &mut self.new_child_bounds.nodes;
+        nodes.reserve(entries.saturating_sub(nodes.len()));
         if discount.to_bits() != self.discount.to_bits() {
             self.discount = discount;
             self.discounts = (0..=self.config.depth)
@@ -333,7 +340,9 @@ where
             return None;
         }
         let start = node.child_bounds as usize;
-        let known = self.child_bounds.get(start..start + n as usize)?;
+        let known = self
+            .child_bounds
+            .get(start..start.checked_add(n as usize)?)?;
         let same = (first_child.0..).zip(known).all(|(c, b)| {
             let c = &self.tree[BeliefId(c)];
             c.obs == Some(b.obs) && c.len == b.len
