@@ -1,90 +1,72 @@
-//! `#[model]`: parse → validate → rewrite the body → emit the model type.
+//! The rewrite phase of `#[model]`: every `sample!` / `observe!` / `param!` site of the body
+//! becomes a call into the handler, with its address checked and its dependencies (the sites
+//! and arguments its distribution reads, `crate::deps`) recorded for the model's graph.
 
 use std::collections::BTreeSet;
 
-use proc_macro2::{Span, TokenStream};
-use quote::{format_ident, quote, quote_spanned};
+use proc_macro2::Span;
+use quote::{quote, quote_spanned};
 use syn::spanned::Spanned;
 use syn::visit_mut::VisitMut;
-use syn::{
-    Expr, FnArg, GenericArgument, GenericParam, Ident, ItemFn, Lifetime, LifetimeParam, Pat,
-    PathArguments, ReturnType, Stmt, Type, TypeParamBound,
-};
+use syn::{Expr, Ident, Pat, Stmt};
 
 use crate::deps::{Deps, Env, root_ident};
 use crate::site::{ObserveArgs, SampleArgs, SiteArgs};
 
-pub(crate) fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
-    let type_name = match parse_type_name(attr) {
-        Ok(n) => n,
-        Err(e) => return e.to_compile_error(),
-    };
-    let func: ItemFn = match syn::parse2(item) {
-        Ok(f) => f,
-        Err(e) => return e.to_compile_error(),
-    };
-    match expand_fn(func, type_name) {
-        Ok(t) => t,
-        Err(errors) => {
-            let mut out = TokenStream::new();
-            for e in errors {
-                out.extend(e.to_compile_error());
-            }
-            out
-        }
-    }
-}
-
-/// The optional `name = TypeName` argument: the model type's name.
-fn parse_type_name(attr: TokenStream) -> syn::Result<Option<Ident>> {
-    if attr.is_empty() {
-        return Ok(None);
-    }
-    let usage = "`#[model]` takes one optional argument, `#[model(name = TypeName)]`: the name \
-                 of the model's type (by default the function's name in CamelCase, which clashes \
-                 with a type of that name in the same module)";
-    let meta: syn::MetaNameValue =
-        syn::parse2(attr.clone()).map_err(|_| syn::Error::new_spanned(&attr, usage))?;
-    if !meta.path.is_ident("name") {
-        return Err(syn::Error::new_spanned(&meta.path, usage));
-    }
-    match &meta.value {
-        Expr::Path(p) if p.qself.is_none() => p
-            .path
-            .get_ident()
-            .cloned()
-            .map(Some)
-            .ok_or_else(|| syn::Error::new_spanned(&meta.value, usage)),
-        other => Err(syn::Error::new_spanned(other, usage)),
-    }
-}
-
-struct SiteSpec {
-    name: String,
-    kind: SiteMacro,
-    indexed: bool,
-    arity: u8,
-    deps: Deps,
+/// A site of the body, as the model's graph lists it.
+pub(super) struct SiteSpec {
+    pub(super) name: String,
+    pub(super) kind: SiteMacro,
+    pub(super) indexed: bool,
+    pub(super) arity: u8,
+    pub(super) deps: Deps,
     span: Span,
 }
 
-struct Rewriter {
-    env: Env,
-    sites: Vec<SiteSpec>,
-    errors: Vec<syn::Error>,
+/// Walks the body, rewriting its sites and tracking what each expression depends on.
+pub(super) struct Rewriter {
+    pub(super) env: Env,
+    pub(super) sites: Vec<SiteSpec>,
+    pub(super) errors: Vec<syn::Error>,
     control: Vec<Deps>,
     loop_depth: usize,
     closure_depth: usize,
     rewrite_returns: bool,
-    output_deps: Deps,
+    pub(super) output_deps: Deps,
     handler: Ident,
     sites_static: Ident,
     pending_name: Option<(String, Span)>,
 }
 
+impl Rewriter {
+    /// A rewriter of a body whose arguments are `args`, calling the handler `handler` and
+    /// naming sites in the static `sites_static`; `rewrite_returns`: the function is not
+    /// fallible, so its `return`s are wrapped in `Ok`.
+    pub(super) fn new(
+        args: BTreeSet<String>,
+        handler: Ident,
+        sites_static: Ident,
+        rewrite_returns: bool,
+    ) -> Self {
+        Rewriter {
+            env: Env::new(args),
+            sites: Vec::new(),
+            errors: Vec::new(),
+            control: Vec::new(),
+            loop_depth: 0,
+            closure_depth: 0,
+            rewrite_returns,
+            output_deps: Deps::default(),
+            handler,
+            sites_static,
+            pending_name: None,
+        }
+    }
+}
+
 /// The three site macros.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum SiteMacro {
+pub(super) enum SiteMacro {
     /// `sample!`: a random choice.
     Sample,
     /// `observe!`: a scored, given value.
@@ -346,7 +328,7 @@ impl VisitMut for Rewriter {
 }
 
 impl Rewriter {
-    fn visit_stmts(&mut self, b: &mut syn::Block) {
+    pub(super) fn visit_stmts(&mut self, b: &mut syn::Block) {
         for stmt in &mut b.stmts {
             if let Stmt::Macro(m) = stmt
                 && SiteMacro::of(&m.mac).is_some()
@@ -579,307 +561,4 @@ fn is_compound_assign(op: &syn::BinOp) -> bool {
             | ShlAssign(_)
             | ShrAssign(_)
     )
-}
-
-/// Names elided lifetimes in argument types (`&T`, `'_`) so the model struct can hold them.
-struct NameLifetimes {
-    fresh: Vec<Lifetime>,
-}
-
-impl NameLifetimes {
-    fn next(&mut self, span: Span) -> Lifetime {
-        let lt = Lifetime::new(&format!("'__cardespot_{}", self.fresh.len()), span);
-        self.fresh.push(lt.clone());
-        lt
-    }
-}
-
-impl VisitMut for NameLifetimes {
-    fn visit_type_reference_mut(&mut self, r: &mut syn::TypeReference) {
-        match &r.lifetime {
-            None => r.lifetime = Some(self.next(r.and_token.span)),
-            Some(l) if l.ident == "_" => r.lifetime = Some(self.next(l.span())),
-            _ => {}
-        }
-        syn::visit_mut::visit_type_reference_mut(self, r);
-    }
-    fn visit_lifetime_mut(&mut self, l: &mut Lifetime) {
-        if l.ident == "_" {
-            *l = self.next(l.span());
-        }
-    }
-}
-
-fn camel_case(s: &str) -> String {
-    s.split('_')
-        .filter(|p| !p.is_empty())
-        .map(|p| {
-            let mut c = p.chars();
-            match c.next() {
-                Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
-                None => String::new(),
-            }
-        })
-        .collect()
-}
-
-/// `Result<T>` / `Result<T, E>` → `Some(T)`.
-fn result_ok_type(ty: &Type) -> Option<Type> {
-    let Type::Path(p) = ty else { return None };
-    let last = p.path.segments.last()?;
-    if last.ident != "Result" {
-        return None;
-    }
-    let PathArguments::AngleBracketed(a) = &last.arguments else {
-        return None;
-    };
-    match a.args.first()? {
-        GenericArgument::Type(t) => Some(t.clone()),
-        _ => None,
-    }
-}
-
-fn expand_fn(mut func: ItemFn, type_name: Option<Ident>) -> Result<TokenStream, Vec<syn::Error>> {
-    let mut errors = Vec::new();
-    let sig = &func.sig;
-    if let Some(a) = &sig.asyncness {
-        errors.push(syn::Error::new(a.span, "a model cannot be `async`"));
-    }
-    if let Some(c) = &sig.constness {
-        errors.push(syn::Error::new(c.span, "a model cannot be `const`"));
-    }
-    if let Some(v) = &sig.variadic {
-        errors.push(syn::Error::new_spanned(v, "a model cannot be variadic"));
-    }
-
-    // Arguments become fields.
-    let mut namer = NameLifetimes { fresh: Vec::new() };
-    let mut fields: Vec<(Ident, Type, bool)> = Vec::new();
-    for arg in &sig.inputs {
-        match arg {
-            FnArg::Receiver(r) => errors.push(syn::Error::new_spanned(
-                r,
-                "a model is a free function: `self` arguments are not supported (pass the value as an ordinary argument)",
-            )),
-            FnArg::Typed(pt) => match &*pt.pat {
-                Pat::Ident(pi) if pi.subpat.is_none() && pi.by_ref.is_none() => {
-                    let mut ty = (*pt.ty).clone();
-                    if let Type::ImplTrait(_) = ty {
-                        errors.push(syn::Error::new_spanned(
-                            &pt.ty,
-                            "`impl Trait` arguments are not supported in a model: use a named generic parameter",
-                        ));
-                        // Not a field: the model type is then not emitted (its field could not
-                        // have this type).
-                        continue;
-                    }
-                    namer.visit_type_mut(&mut ty);
-                    fields.push((pi.ident.clone(), ty, pi.mutability.is_some()));
-                }
-                other => errors.push(syn::Error::new_spanned(
-                    other,
-                    "unsupported argument pattern in a model: use a plain name (`s: State`)",
-                )),
-            },
-        }
-    }
-
-    // The scalar type: a generic parameter bounded by `Real`, else f64.
-    let mut real: Option<Ident> = None;
-    for p in &sig.generics.params {
-        if let GenericParam::Type(tp) = p
-            && tp.bounds.iter().any(|b| matches!(b, TypeParamBound::Trait(t) if t.path.segments.last().is_some_and(|s| s.ident == "Real")))
-        {
-            real = Some(tp.ident.clone());
-        }
-    }
-    let real_ty = match &real {
-        Some(r) => quote!(#r),
-        None => quote!(f64),
-    };
-
-    // Return type.
-    let (output, fallible) = match &sig.output {
-        ReturnType::Default => (syn::parse_quote!(()), false),
-        ReturnType::Type(_, ty) => match result_ok_type(ty) {
-            Some(t) => (t, true),
-            None => ((**ty).clone(), false),
-        },
-    };
-
-    let fn_name = sig.ident.clone();
-    let fn_name_str = fn_name.to_string();
-    let struct_name = type_name
-        .unwrap_or_else(|| format_ident!("{}", camel_case(&fn_name_str), span = fn_name.span()));
-    let sites_static = format_ident!("__CARDESPOT_SITES_{}", fn_name_str.to_uppercase());
-    let graph_static = format_ident!("__CARDESPOT_GRAPH_{}", fn_name_str.to_uppercase());
-    let handler = Ident::new("__cardespot_handler", Span::mixed_site());
-
-    let mut rw = Rewriter {
-        env: Env::new(fields.iter().map(|(i, _, _)| i.to_string()).collect()),
-        sites: Vec::new(),
-        errors: Vec::new(),
-        control: Vec::new(),
-        loop_depth: 0,
-        closure_depth: 0,
-        rewrite_returns: !fallible,
-        output_deps: Deps::default(),
-        handler: handler.clone(),
-        sites_static: sites_static.clone(),
-        pending_name: None,
-    };
-    // The body's own scope stays open until its tail expression's dependencies are read.
-    rw.env.push();
-    rw.visit_stmts(&mut func.block);
-    if let Some(Stmt::Expr(tail, None)) = func.block.stmts.last() {
-        let d = rw.env.deps_of(tail);
-        rw.output_deps.union(&d);
-    }
-    rw.env.pop();
-    errors.append(&mut rw.errors);
-    // On an error in the body the model type is still emitted, with no sites and a body that
-    // never runs, so that only the culprit is reported and not every use of the model. An
-    // argument that could not become a field changes the signature: then nothing is emitted.
-    let failed = !errors.is_empty();
-    if failed && fields.len() != sig.inputs.len() {
-        return Err(errors);
-    }
-    if failed {
-        rw.sites.clear();
-        rw.output_deps = Deps::default();
-    }
-
-    // Generics of the struct: the function's, plus the named elided lifetimes.
-    let mut generics = sig.generics.clone();
-    for lt in &namer.fresh {
-        generics
-            .params
-            .insert(0, GenericParam::Lifetime(LifetimeParam::new(lt.clone())));
-    }
-    let (impl_g, ty_g, where_c) = generics.split_for_impl();
-    let type_params: Vec<&Ident> = generics.type_params().map(|t| &t.ident).collect();
-    let phantom_field = if type_params.is_empty() {
-        quote!()
-    } else {
-        quote!(#[doc(hidden)] pub __cardespot_phantom: ::core::marker::PhantomData<fn() -> (#(#type_params,)*)>,)
-    };
-    let phantom_init = if type_params.is_empty() {
-        quote!()
-    } else {
-        quote!(__cardespot_phantom: ::core::marker::PhantomData,)
-    };
-
-    let vis = &func.vis;
-    let attrs = &func.attrs;
-    let field_decls = fields.iter().map(|(i, t, _)| {
-        let doc = format!("The argument `{i}`.");
-        quote_spanned!(t.span()=> #[doc = #doc] pub #i: #t,)
-    });
-    let params = fields.iter().map(|(i, t, _)| quote!(#i: #t));
-    let field_names: Vec<&Ident> = fields.iter().map(|(i, _, _)| i).collect();
-    let unpack = fields.iter().map(|(i, t, m)| {
-        let mt = if *m { quote!(mut) } else { quote!() };
-        quote_spanned!(t.span()=> let #mt #i: #t = ::cardespot::__private::argument(&self.#i);)
-    });
-
-    let site_infos = rw.sites.iter().map(|s| {
-        let name = &s.name;
-        let kind = match s.kind {
-            SiteMacro::Observe => quote!(::cardespot::__private::SiteKind::Observe),
-            SiteMacro::Sample => quote!(::cardespot::__private::SiteKind::Sample),
-            SiteMacro::Param => quote!(::cardespot::__private::SiteKind::Param),
-        };
-        let indexed = s.indexed;
-        let arity = s.arity;
-        let parents = s.deps.sites.iter();
-        let args = s.deps.args.iter();
-        quote! {
-            ::cardespot::__private::SiteInfo {
-                name: #name,
-                kind: #kind,
-                indexed: #indexed,
-                arity: #arity,
-                parents: &[#(#parents),*],
-                arguments: &[#(#args),*],
-            }
-        }
-    });
-    let n_sites = rw.sites.len();
-    let arg_names: Vec<String> = fields.iter().map(|(i, _, _)| i.to_string()).collect();
-    let out_parents: BTreeSet<&String> = rw.output_deps.sites.iter().collect();
-    let out_parents = out_parents.into_iter();
-
-    let block = &func.block;
-    let body = if failed {
-        quote!(::core::unreachable!(
-            "`#[model]` reported a compile error in this function"
-        ))
-    } else if fallible {
-        quote!(#block)
-    } else {
-        quote!(::core::result::Result::Ok(#block))
-    };
-    let doc_struct = format!(
-        "The model built by [`{fn_name_str}`] (`#[model]`): its bound arguments. Run it with a handler stack or an inference runner."
-    );
-
-    let reported = errors.iter().map(syn::Error::to_compile_error);
-    Ok(quote! {
-        #(#reported)*
-
-        #[doc = #doc_struct]
-        #[derive(Clone, Copy)]
-        #vis struct #struct_name #impl_g #where_c {
-            #(#field_decls)*
-            #phantom_field
-        }
-
-        #(#attrs)*
-        #[must_use = "a model does nothing until a runner executes it"]
-        #vis fn #fn_name #impl_g (#(#params),*) -> #struct_name #ty_g #where_c {
-            #struct_name { #(#field_names,)* #phantom_init }
-        }
-
-        #[doc(hidden)]
-        #[allow(non_upper_case_globals)]
-        static #sites_static: [::cardespot::__private::SiteInfo; #n_sites] = [#(#site_infos),*];
-
-        #[doc(hidden)]
-        #[allow(non_upper_case_globals)]
-        static #graph_static: ::cardespot::__private::Graph = ::cardespot::__private::Graph {
-            model: #fn_name_str,
-            arguments: &[#(#arg_names),*],
-            sites: &#sites_static,
-            output_parents: &[#(#out_parents),*],
-        };
-
-        impl #impl_g ::cardespot::__private::ModelInfo for #struct_name #ty_g #where_c {
-            fn graph(&self) -> &'static ::cardespot::__private::Graph {
-                &#graph_static
-            }
-        }
-
-        impl #impl_g ::core::fmt::Debug for #struct_name #ty_g #where_c {
-            /// The model's name and arguments' names (the arguments need not be `Debug`).
-            fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
-                f.debug_struct(#fn_name_str)
-                    .field("arguments", &#graph_static.arguments)
-                    .finish_non_exhaustive()
-            }
-        }
-
-        impl #impl_g ::cardespot::__private::Model<#real_ty> for #struct_name #ty_g #where_c {
-            type Output = #output;
-
-            #[allow(unused_mut, unused_variables, unreachable_code, clippy::needless_return, clippy::let_and_return)]
-            #[inline(always)]
-            fn run<__CardespotH: ::cardespot::__private::Handler<#real_ty>>(
-                &self,
-                #handler: &mut __CardespotH,
-            ) -> ::cardespot::__private::Result<#output> {
-                #(#unpack)*
-                #body
-            }
-        }
-    })
 }
