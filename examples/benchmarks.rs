@@ -295,12 +295,12 @@ fn main() -> cardespot::Result<()> {
         }
     }
     println!(
-        "\n| problem | planner | ours: mean discounted return ± SE | published | trials/step | time/step (s) | max step (s) | steps/episode | terminal | runs |"
+        "\n| problem | planner | ours: mean discounted return ± SE | published | trials/step | time/step (s) | max step (s) | steps/episode | terminal | runs | model steps/step |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (p, planner, r) in &rows {
         println!(
-            "| {} | {} | {:.2} ± {:.2} | {} | {:.1} | {:.3} | {:.3} | {:.1} | {}/{} | {} |",
+            "| {} | {} | {:.2} ± {:.2} | {} | {:.1} | {:.3} | {:.3} | {:.1} | {}/{} | {} | {:.0} |",
             name(p),
             if planner == "despot" {
                 "AR-DESPOT".to_string()
@@ -316,7 +316,8 @@ fn main() -> cardespot::Result<()> {
             r.mean_steps,
             r.terminated,
             r.episodes.len(),
-            r.episodes.len()
+            r.episodes.len(),
+            r.model_steps_per_step
         );
     }
     if let Some(v) = optimum {

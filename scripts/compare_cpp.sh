@@ -10,11 +10,13 @@
 # DESPOT_SOURCE is a checkout of https://github.com/AdaCompNUS/despot. The script copies it to
 # $WORK (default /tmp/cardespot-cpp; delete it, or set WORK, to rebuild from another source),
 # applies scripts/despot-trial-cap.patch (the search loop in src/solver/despot.cpp also stops
-# after $DESPOT_MAX_TRIALS trials, and prints each search's trial count to stderr; nothing else
-# changes), builds it with -DCMAKE_BUILD_TYPE=Release (its CMake sets no build type), builds our
+# after $DESPOT_MAX_TRIALS trials, and prints each search's trial count and model steps to
+# stderr, the steps counted at the `Step` calls of a search: expansion and the default policy's
+# rollouts (and `DESPOT::Evaluate`, which these runs do not call); nothing else changes), builds it with -DCMAKE_BUILD_TYPE=Release (its CMake sets no build type), builds our
 # `benchmarks` example in release mode, and prints, per problem and pair: mean discounted
-# return ± SE, total trials, process CPU seconds, trials per CPU-second, and peak RSS, then the
-# ratios ours / C++ (min / median / max over the pairs). PROBLEMS (default "tag rs78 rs1111
+# return ± SE, total trials, process CPU seconds, trials per CPU-second, model steps of the
+# searches and their millions per CPU-second, and peak RSS, then the ratios ours / C++ (min /
+# median / max over the pairs). PROBLEMS (default "tag rs78 rs1111
 # lasertag") chooses the problems; SECOND_RUNS=N adds, per problem, N episodes per side at 1 s
 # per step and their trials per step. Needs cmake, g++, make, patch and GNU time
 # (/usr/bin/time).
@@ -60,9 +62,10 @@ timed() {
   /usr/bin/time -f "%U %S %M" -o "$out.time" "$@" >"$out.stdout" 2>"$out.stderr"
 }
 
-row() { # problem side pair return se trials cpu rss
-  printf '| %s | %s | %s | %s ± %s | %s | %.2f | %.1f | %.0f |\n' "$1" "$2" "$3" "$4" "$5" "$6" "$7" \
-    "$(echo "$6 / $7" | bc -l)" "$(echo "$8 / 1024" | bc -l)"
+row() { # problem side pair return se trials cpu rss steps
+  printf '| %s | %s | %s | %s ± %s | %s | %.2f | %.1f | %s | %.1f | %.0f |\n' "$1" "$2" "$3" "$4" "$5" \
+    "$6" "$7" "$(echo "$6 / $7" | bc -l)" "$9" "$(echo "$9 / $7 / 1000000" | bc -l)" \
+    "$(echo "$8 / 1024" | bc -l)"
 }
 
 # The C++ command for problem $1, $2 episodes, $3 seconds per step, seed $4, in the array `cmd`.
@@ -76,19 +79,20 @@ cpp_cmd() {
   esac
 }
 
-# The mean ± SE and the trials per step of our example's result row in $1.
+# The mean ± SE, trials per step, steps per episode and model steps per step of our example's
+# result row in $1.
 ours_row() {
   local line
   line=$(grep -E '^\| (Tag|LaserTag|RockSample\(7,8\)|RockSample\(11,11\)) \| AR-DESPOT' "$1" | head -1) \
     || { echo "no result row in our output $1" >&2; exit 1; }
   echo "$line" | awk -F'|' '{ split($4, a, "±"); gsub(/ /, "", a[1]); gsub(/ /, "", a[2]);
-    gsub(/ /, "", $6); gsub(/ /, "", $9); print a[1], a[2], $6, $9 }'
+    gsub(/ /, "", $6); gsub(/ /, "", $9); gsub(/ /, "", $12); print a[1], a[2], $6, $9, $12 }'
 }
 
 tmp=$(mktemp -d)
-echo "| problem | side | pair | return ± SE | trials | CPU s | trials per CPU-s | peak RSS (MB) |"
-echo "|---|---|---|---|---|---|---|---|"
-declare -A ratio_speed ratio_rss
+echo "| problem | side | pair | return ± SE | trials | CPU s | trials per CPU-s | model steps | M model steps per CPU-s | peak RSS (MB) |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
+declare -A ratio_speed ratio_steps ratio_rss
 for problem in $problems; do
   for pair in $(seq 1 "$pairs"); do
     seed=$((41 + pair))
@@ -98,28 +102,32 @@ for problem in $problems; do
     read -r cu cs crss <"$tmp/cpp.time"
     ccpu=$(echo "$cu + $cs" | bc -l)
     ctrials=$(awk '$1 == "trials" { s += $2 } END { print s + 0 }' "$tmp/cpp.stderr")
+    csteps=$(awk '$1 == "steps" { s += $2 } END { printf "%.0f", s }' "$tmp/cpp.stderr")
     read -r cret cse < <(sed -n 's/^Average total discounted reward (stderr) = \([-0-9.e]*\) (\([-0-9.e]*\)).*/\1 \2/p' "$tmp/cpp.stdout") \
       || { echo "no return line in the C++ output:" >&2; tail -5 "$tmp/cpp.stdout" >&2; exit 1; }
-    row "$problem" "C++" "$pair" "$cret" "$cse" "$ctrials" "$ccpu" "$crss"
+    row "$problem" "C++" "$pair" "$cret" "$cse" "$ctrials" "$ccpu" "$crss" "$csteps"
     # Ours: one thread, the same trial budget.
     timed "$tmp/ours" "$ours" --problems "$problem" --trials "$trials" --runs "$runs" --threads 1 --seed "$seed"
     read -r ou os orss <"$tmp/ours.time"
     ocpu=$(echo "$ou + $os" | bc -l)
     # The example's table row: | name | planner | mean ± se | published | trials/step | time | max | steps/episode | ...
-    read -r oret ose tps spe < <(ours_row "$tmp/ours.stdout")
+    read -r oret ose tps spe msps < <(ours_row "$tmp/ours.stdout")
     otrials=$(echo "$tps * $spe * $runs" | bc -l | xargs printf '%.0f')
-    row "$problem" "ours" "$pair" "$oret" "$ose" "$otrials" "$ocpu" "$orss"
+    osteps=$(echo "$msps * $spe * $runs" | bc -l | xargs printf '%.0f')
+    row "$problem" "ours" "$pair" "$oret" "$ose" "$otrials" "$ocpu" "$orss" "$osteps"
     ratio_speed[$problem]+="$(echo "($otrials / $ocpu) / ($ctrials / $ccpu)" | bc -l) "
+    ratio_steps[$problem]+="$(echo "($osteps / $ocpu) / ($csteps / $ccpu)" | bc -l) "
     ratio_rss[$problem]+="$(echo "$orss / $crss" | bc -l) "
   done
 done
 echo
-echo "| problem | trials per CPU-second, ours / C++ (min / median / max) | peak RSS, ours / C++ |"
-echo "|---|---|---|"
+echo "| problem | trials per CPU-second, ours / C++ (min / median / max) | model steps per CPU-second, ours / C++ | peak RSS, ours / C++ |"
+echo "|---|---|---|---|"
 for problem in $problems; do
   s=$(echo "${ratio_speed[$problem]}" | tr ' ' '\n' | grep . | sort -g | awk '{ a[NR] = $1 } END { printf "%.2f / %.2f / %.2f", a[1], a[int((NR + 1) / 2)], a[NR] }')
+  st=$(echo "${ratio_steps[$problem]}" | tr ' ' '\n' | grep . | sort -g | awk '{ a[NR] = $1 } END { printf "%.2f / %.2f / %.2f", a[1], a[int((NR + 1) / 2)], a[NR] }')
   m=$(echo "${ratio_rss[$problem]}" | tr ' ' '\n' | grep . | sort -g | awk '{ a[NR] = $1 } END { printf "%.2f–%.2f", a[1], a[NR] }')
-  echo "| $problem | $s | $m |"
+  echo "| $problem | $s | $st | $m |"
 done
 # Optionally, trials per step at a 1 s time budget (SECOND_RUNS episodes per side, the C++ cap
 # set far above what a second allows).
@@ -134,7 +142,7 @@ if [ "${SECOND_RUNS:-0}" -gt 0 ]; then
     read -r cret cse < <(sed -n 's/^Average total discounted reward (stderr) = \([-0-9.e]*\) (\([-0-9.e]*\)).*/\1 \2/p' "$tmp/cpp1.stdout") \
       || { echo "no return line in the C++ output" >&2; exit 1; }
     timed "$tmp/ours1" "$ours" --problems "$problem" --time 1 --runs "$SECOND_RUNS" --threads 1 --seed 40
-    read -r oret ose tps _ < <(ours_row "$tmp/ours1.stdout")
+    read -r oret ose tps _ _ < <(ours_row "$tmp/ours1.stdout")
     echo "| $problem | $ctps | $tps | $cret ± $cse | $oret ± $ose |"
   done
 fi

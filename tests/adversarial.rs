@@ -881,6 +881,7 @@ fn evaluations_of_zero_or_one_episode_say_what_they_cannot_tell() {
         planning_time: Duration::ZERO,
         max_step_time: Duration::ZERO,
         trials: 0,
+        model_steps: 0,
         actions: vec![0],
         states: vec![],
     };

@@ -235,6 +235,7 @@ impl<P: Pomdp> cardespot::pomdp::Planner<P> for Always0 {
         Ok(cardespot::pomdp::PlanInfo {
             action: 0,
             trials: 0,
+            model_steps: 0,
             elapsed: std::time::Duration::ZERO,
         })
     }

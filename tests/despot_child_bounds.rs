@@ -1,7 +1,10 @@
 //! A rollout's children: `LowerBound::value_with_children` lists, for the node's children
 //! under its default action (and their children under theirs, to a few levels), exactly what
 //! `value` returns for them; DESPOT takes those lower bounds instead of rolling the children
-//! out again, and every tree stays what it was without them.
+//! out again, and every tree stays what it was without them. And a search counts its model
+//! steps.
+
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use cardespot::models::rocksample::RockSample;
 use cardespot::models::tag::{LaserTag, Tag, TagState};
@@ -100,10 +103,12 @@ impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for Listing<L> {
     }
 }
 
+/// The statistics without what the lists change by design: time, reuse and model steps.
 fn strip(s: SearchStats) -> SearchStats {
     SearchStats {
         elapsed: Default::default(),
         reused_lower_bounds: 0,
+        model_steps: 0,
         ..s
     }
 }
@@ -361,4 +366,84 @@ fn a_rollout_lists_what_its_children_would_roll_out() {
         .value_with_children(&tag, &states, &ids, &ctx, &mut list)
         .unwrap();
     assert!(list.children().is_empty());
+}
+
+/// Tiger, counting its steps.
+struct CountedTiger {
+    tiger: Tiger,
+    steps: AtomicU64,
+}
+
+impl Pomdp for CountedTiger {
+    type State = <Tiger as Pomdp>::State;
+    type Obs = <Tiger as Pomdp>::Obs;
+
+    fn num_actions(&self) -> usize {
+        self.tiger.num_actions()
+    }
+
+    fn discount(&self) -> f64 {
+        self.tiger.discount()
+    }
+
+    fn step(
+        &self,
+        s: &Self::State,
+        a: usize,
+        rng: &mut cardespot::rng::SiteRng,
+    ) -> cardespot::Result<cardespot::pomdp::Step<Self::State, Self::Obs>> {
+        self.steps.fetch_add(1, Ordering::Relaxed);
+        self.tiger.step(s, a, rng)
+    }
+
+    fn initial_belief(&self) -> Vec<(Self::State, f64)> {
+        self.tiger.initial_belief()
+    }
+
+    fn max_reward(&self) -> f64 {
+        self.tiger.max_reward()
+    }
+
+    fn best_worst_action(&self) -> ValuedAction {
+        self.tiger.best_worst_action()
+    }
+}
+
+#[test]
+fn a_search_counts_every_model_step_it_takes() {
+    // Expansions, the re-stepping of expanded nodes and the rollouts: the count the search
+    // reports is the number of calls the model saw, with its lists and without.
+    let model = CountedTiger {
+        tiger: Tiger::default(),
+        steps: AtomicU64::new(0),
+    };
+    let belief = ParticleBelief::from_weighted(model.initial_belief()).unwrap();
+    for trials in [1, 20, 300] {
+        let cfg = DespotConfig {
+            scenarios: 100,
+            budget: Budget::Trials(trials),
+            ..DespotConfig::default()
+        };
+        let upper = cardespot::planner::TrivialUpperBound;
+        let lower = DefaultPolicyLowerBound::new(RandomPolicy);
+        let mut reusing = Despot::new(cfg, lower.clone(), upper).unwrap();
+        let mut plain = Despot::new(cfg, ValueOnly(lower, 0), upper).unwrap();
+        model.steps.store(0, Ordering::Relaxed);
+        let a = reusing.search(&model, &belief, 9).unwrap();
+        assert_eq!(
+            a.model_steps,
+            model.steps.load(Ordering::Relaxed),
+            "{trials} trials"
+        );
+        model.steps.store(0, Ordering::Relaxed);
+        let b = plain.search(&model, &belief, 9).unwrap();
+        assert_eq!(
+            b.model_steps,
+            model.steps.load(Ordering::Relaxed),
+            "{trials} trials"
+        );
+        // The listed children's rollouts are steps the reusing search did not take again.
+        assert!(a.model_steps > 0);
+        assert!(a.reused_lower_bounds == 0 || a.model_steps < b.model_steps);
+    }
 }

@@ -18,6 +18,7 @@
 //! frequent state: the C++ `MODE-MDP`). Any type implementing the traits can be used; the
 //! planner is generic over both bounds, so calls are statically dispatched.
 
+use std::cell::Cell;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -96,6 +97,8 @@ pub struct BoundCtx<'a> {
     /// The search's scenario streams (`None` outside a search: each stream is then derived in
     /// full).
     pub(crate) streams: Option<&'a ScenarioStreams>,
+    /// The search's count of model steps ([`count_steps`](Self::count_steps)).
+    pub(crate) steps: Option<&'a Cell<u64>>,
 }
 
 impl BoundCtx<'static> {
@@ -111,6 +114,7 @@ impl BoundCtx<'static> {
             policy_seed: None,
             deadline: None,
             streams: None,
+            steps: None,
         }
     }
 
@@ -164,6 +168,16 @@ impl BoundCtx<'_> {
     #[inline]
     pub fn expired(&self) -> bool {
         self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Adds `n` model steps to the search's count
+    /// ([`SearchStats::model_steps`](crate::planner::SearchStats::model_steps)): a bound that
+    /// steps the model calls it (the built-in rollouts do). Outside a search it does nothing.
+    #[inline]
+    pub fn count_steps(&self, n: usize) {
+        if let Some(c) = self.steps {
+            c.set(c.get() + n as u64);
+        }
     }
 
     /// A lazily created [`policy_stream`](Self::policy_stream).
@@ -920,6 +934,7 @@ impl<Pol, S: Clone, O: Copy + Eq + std::hash::Hash> DefaultPolicyLowerBound<Pol,
                     depth,
                     |id| ctx.stream(id, depth),
                 )?;
+                ctx.count_steps(len as usize);
                 value += disc * w * rsum;
                 if let Some(out) = out.as_deref_mut() {
                     // The group's entry and its ancestors' own rollouts take this step too.

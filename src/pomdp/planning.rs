@@ -16,6 +16,10 @@ pub struct PlanInfo {
     pub trials: u64,
     /// Wall time spent planning.
     pub elapsed: Duration,
+    /// Model steps the planner took (DESPOT counts them, see
+    /// [`SearchStats::model_steps`](crate::planner::SearchStats::model_steps); 0 from a
+    /// planner that does not).
+    pub model_steps: u64,
 }
 
 /// An online planner: chooses an action for a belief, and hears what happened.

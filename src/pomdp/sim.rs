@@ -113,6 +113,9 @@ pub struct EpisodeResult<S> {
     pub max_step_time: Duration,
     /// Total search trials.
     pub trials: u64,
+    /// Total model steps of the planner's searches
+    /// ([`PlanInfo::model_steps`](crate::pomdp::PlanInfo::model_steps)).
+    pub model_steps: u64,
     /// The actions taken, in order.
     pub actions: Vec<usize>,
     /// The world's states, the start first and the last state reached last (only with
@@ -132,6 +135,7 @@ impl<S> EpisodeResult<S> {
             planning_time: self.planning_time,
             max_step_time: self.max_step_time,
             trials: self.trials,
+            model_steps: self.model_steps,
             actions: self.actions,
             states: self.states.into_iter().map(f).collect(),
         }
@@ -198,6 +202,7 @@ where
         planning_time: Duration::ZERO,
         max_step_time: Duration::ZERO,
         trials: 0,
+        model_steps: 0,
         actions: Vec::new(),
         states: Vec::new(),
     };
@@ -231,6 +236,7 @@ where
         result.planning_time += info.elapsed;
         result.max_step_time = result.max_step_time.max(info.elapsed);
         result.trials += info.trials;
+        result.model_steps += info.model_steps;
         result.actions.push(info.action);
         let out = world.step(&state, info.action, &mut stream(seed, WORLD_STEP, t as u64))?;
         if !out.reward.is_finite() {
@@ -387,6 +393,9 @@ pub struct Evaluation<S> {
     pub max_step_time: Duration,
     /// Mean trials per step.
     pub trials_per_step: f64,
+    /// Mean model steps of the planner per step
+    /// ([`PlanInfo::model_steps`](crate::pomdp::PlanInfo::model_steps)).
+    pub model_steps_per_step: f64,
 }
 
 /// The mean of paired differences of two evaluations over the same episode seeds (common
@@ -429,6 +438,7 @@ impl<S> Evaluation<S> {
         let steps: usize = episodes.iter().map(|e| e.steps).sum();
         let time: Duration = episodes.iter().map(|e| e.planning_time).sum();
         let trials: u64 = episodes.iter().map(|e| e.trials).sum();
+        let model_steps: u64 = episodes.iter().map(|e| e.model_steps).sum();
         let steps_f = steps.max(1) as f64;
         Ok(Self {
             mean,
@@ -450,6 +460,7 @@ impl<S> Evaluation<S> {
                 .max()
                 .unwrap_or_default(),
             trials_per_step: trials as f64 / steps_f,
+            model_steps_per_step: model_steps as f64 / steps_f,
             episodes,
         })
     }
@@ -472,6 +483,7 @@ impl<S> Evaluation<S> {
             time_per_step: self.time_per_step,
             max_step_time: self.max_step_time,
             trials_per_step: self.trials_per_step,
+            model_steps_per_step: self.model_steps_per_step,
         }
     }
 

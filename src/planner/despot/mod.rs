@@ -62,6 +62,11 @@ pub struct SearchStats {
     /// Belief nodes whose lower bound came from an ancestor's rollout
     /// ([`LowerBound::value_with_children`]) instead of a rollout of their own.
     pub reused_lower_bounds: usize,
+    /// Model steps the search took: its expansions, the re-stepping of the nodes it expanded
+    /// (only expanded nodes keep their particles), and the rollouts of the built-in lower bound
+    /// (a bound of one's own counts its steps with
+    /// [`BoundCtx::count_steps`](crate::planner::BoundCtx::count_steps)).
+    pub model_steps: u64,
 }
 
 /// The AR-DESPOT planner, generic over the model and both bounds (statically dispatched).
@@ -128,6 +133,8 @@ pub struct Despot<P: Pomdp, L, U> {
     crossed: usize,
     /// Nodes of this search whose lower bound was listed by an ancestor's rollout.
     reused: usize,
+    /// Model steps of this search (see [`SearchStats::model_steps`]).
+    model_steps: u64,
 }
 
 /// A copy of the planner with its bounds, configuration and scratch space (the model need not
@@ -159,6 +166,7 @@ impl<P: Pomdp, L: Clone, U: Clone> Clone for Despot<P, L, U> {
             last: self.last,
             crossed: self.crossed,
             reused: self.reused,
+            model_steps: self.model_steps,
         }
     }
 }
@@ -198,6 +206,7 @@ where
             last: None,
             crossed: 0,
             reused: 0,
+            model_steps: 0,
         })
     }
 
@@ -313,6 +322,7 @@ where
             action: s.action,
             trials: s.trials,
             elapsed: s.elapsed,
+            model_steps: s.model_steps,
         })
     }
 }

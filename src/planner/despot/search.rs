@@ -2,6 +2,7 @@
 //! weighted excess uncertainty, expansion of every legal action of a leaf with the bounds of
 //! its new children, and the root action.
 
+use std::cell::Cell;
 use std::time::Instant;
 
 use rand::RngExt;
@@ -98,6 +99,7 @@ where
         self.tree.clear(self.config.lambda);
         self.crossed = 0;
         self.reused = 0;
+        self.model_steps = 0;
         self.states.clear();
         self.ids.clear();
         // The scenario streams (the C++ code's K × D `RandomStreams`, derived on demand).
@@ -147,6 +149,7 @@ where
             action_lower,
             bounds_crossed: self.crossed,
             reused_lower_bounds: self.reused,
+            model_steps: self.model_steps,
         };
         self.last = Some(stats);
         Ok(stats)
@@ -199,6 +202,7 @@ where
             }
         };
         let last_action = node.parent().map(|q| self.tree[q].action as usize);
+        let steps = Cell::new(0);
         let ctx = BoundCtx {
             depth,
             search_depth: self.config.depth,
@@ -209,6 +213,7 @@ where
             policy_seed: Some(self.policy_seed),
             deadline: self.deadline,
             streams: Some(&self.streams),
+            steps: Some(&steps),
         };
         let lb = match known {
             Some(b) => {
@@ -231,6 +236,7 @@ where
             });
         }
         let ub = self.upper.value(model, states, ids, &ctx)?;
+        self.model_steps += steps.get();
         if !ub.is_finite() {
             return Err(Error::NonFiniteBound {
                 bound: "upper bound",
@@ -302,6 +308,7 @@ where
                 depth,
                 |id| streams.get(id, depth),
             )?;
+            self.model_steps += particles.len() as u64;
             let reward = disc * w * rsum - lambda;
             let q = self.tree.next_action();
             let first_child = self.tree.next_belief();
@@ -367,6 +374,7 @@ where
         let parent = &self.tree[self.tree[q].parent()];
         let depth = parent.depth as usize;
         let start = self.states.len();
+        self.model_steps += parent.len as u64;
         for k in parent.particles() {
             let id = self.ids[k];
             let mut rng = self.streams.get(id, depth);

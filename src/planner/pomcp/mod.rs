@@ -607,6 +607,8 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Planner<P> for Pomcp<P, R> {
             action: s.action,
             trials: s.simulations,
             elapsed: s.elapsed,
+            // Not counted.
+            model_steps: 0,
         })
     }
 
