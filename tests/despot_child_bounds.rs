@@ -45,6 +45,16 @@ struct Listing<L> {
     lists: Lists,
 }
 
+impl<L> Listing<L> {
+    fn new(bound: L, lists: Lists) -> Self {
+        Listing {
+            bound,
+            calls: 0,
+            lists,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Lists {
     AsTheyAre,
@@ -132,11 +142,7 @@ where
                 budget: Budget::Trials(trials),
                 ..DespotConfig::default()
             };
-            let listing = Listing {
-                bound: lower.clone(),
-                calls: 0,
-                lists: Lists::AsTheyAre,
-            };
+            let listing = Listing::new(lower.clone(), Lists::AsTheyAre);
             let mut reusing = Despot::new(cfg, listing, upper.clone()).unwrap();
             let mut plain = Despot::new(cfg, ValueOnly(lower.clone(), 0), upper.clone()).unwrap();
             for seed in [seed, seed + 100] {
@@ -157,6 +163,7 @@ where
     }
     reused
 }
+
 #[test]
 fn tag_trees_are_the_same_with_the_listed_children() {
     let tag = Tag::new();
@@ -178,11 +185,7 @@ fn a_child_whose_bound_was_listed_takes_its_own_childrens_from_the_list() {
         ..DespotConfig::default()
     };
     let reused = |lists| {
-        let listing = Listing {
-            bound: bounds.lower.clone(),
-            calls: 0,
-            lists,
-        };
+        let listing = Listing::new(bounds.lower.clone(), lists);
         let mut planner = Despot::new(cfg, listing, bounds.upper.clone()).unwrap();
         planner
             .search(&tag, &belief, 5)
@@ -230,11 +233,7 @@ fn scrambled_lists_are_checked_not_trusted() {
             budget: Budget::Trials(100),
             ..DespotConfig::default()
         };
-        let listing = Listing {
-            bound: bounds.lower.clone(),
-            calls: 0,
-            lists: Lists::Scrambled,
-        };
+        let listing = Listing::new(bounds.lower.clone(), Lists::Scrambled);
         let mut scrambled = Despot::new(cfg, listing, bounds.upper.clone()).unwrap();
         let plain_bound = ValueOnly(bounds.lower.clone(), 0);
         let mut plain = Despot::new(cfg, plain_bound, bounds.upper.clone()).unwrap();
@@ -409,6 +408,13 @@ impl Pomdp for CountedTiger {
     }
 }
 
+/// A search's statistics and the steps `model` saw during it.
+fn counted(model: &CountedTiger, search: impl FnOnce() -> SearchStats) -> (SearchStats, u64) {
+    model.steps.store(0, Ordering::Relaxed);
+    let stats = search();
+    (stats, model.steps.load(Ordering::Relaxed))
+}
+
 #[test]
 fn a_search_counts_every_model_step_it_takes() {
     // Expansions, the re-stepping of expanded nodes and the rollouts: the count the search
@@ -428,20 +434,10 @@ fn a_search_counts_every_model_step_it_takes() {
         let lower = DefaultPolicyLowerBound::new(RandomPolicy);
         let mut reusing = Despot::new(cfg, lower.clone(), upper).unwrap();
         let mut plain = Despot::new(cfg, ValueOnly(lower, 0), upper).unwrap();
-        model.steps.store(0, Ordering::Relaxed);
-        let a = reusing.search(&model, &belief, 9).unwrap();
-        assert_eq!(
-            a.model_steps,
-            model.steps.load(Ordering::Relaxed),
-            "{trials} trials"
-        );
-        model.steps.store(0, Ordering::Relaxed);
-        let b = plain.search(&model, &belief, 9).unwrap();
-        assert_eq!(
-            b.model_steps,
-            model.steps.load(Ordering::Relaxed),
-            "{trials} trials"
-        );
+        let (a, seen) = counted(&model, || reusing.search(&model, &belief, 9).unwrap());
+        assert_eq!(a.model_steps, seen, "{trials} trials");
+        let (b, seen) = counted(&model, || plain.search(&model, &belief, 9).unwrap());
+        assert_eq!(b.model_steps, seen, "{trials} trials");
         // The listed children's rollouts are steps the reusing search did not take again.
         assert!(a.model_steps > 0);
         assert!(a.reused_lower_bounds == 0 || a.model_steps < b.model_steps);

@@ -734,6 +734,119 @@ const NO_ENTRY: u32 = u32::MAX;
 /// particles a Tag search rolls out at its expansions, three 18%.)
 pub(crate) const CHILD_LEVELS: usize = 3;
 
+/// What a rollout's [`ChildBounds`] need beside their public entries while they are built:
+/// per entry, its parent entry ([`NO_ENTRY`] for the node's children), its level (1 for the
+/// node's children), and its particles left when the rollout stops at depth D.
+#[derive(Debug, Clone, Default)]
+struct Entries {
+    parent: Vec<u32>,
+    level: Vec<u32>,
+    stop_counts: Vec<u32>,
+}
+
+impl Entries {
+    fn clear(&mut self) {
+        self.parent.clear();
+        self.level.clear();
+    }
+
+    /// Room for `n` entries.
+    fn reserve(&mut self, n: usize) {
+        for v in [&mut self.parent, &mut self.level, &mut self.stop_counts] {
+            v.reserve(n.saturating_sub(v.len()));
+        }
+    }
+
+    /// A new entry of `level` under `parent`: a group of `len` particles seeing `obs`, valued
+    /// as a rollout that has not stepped yet (no reward, the trivial bound's action).
+    #[inline]
+    fn push<O>(
+        &mut self,
+        out: &mut ChildBounds<O>,
+        parent: u32,
+        level: usize,
+        obs: O,
+        len: u32,
+        worst_action: usize,
+    ) -> u32 {
+        out.nodes.push(ChildBound {
+            obs,
+            len,
+            bound: ValuedAction {
+                action: worst_action,
+                value: 0.0,
+            },
+            first_child: 0,
+            n_children: 0,
+        });
+        self.parent.push(parent);
+        self.level.push(crate::cast::id32(level));
+        crate::cast::id32(out.nodes.len() - 1)
+    }
+
+    /// Records the entries from `first` on as the children of `parent` (the node's own
+    /// children when `parent` is [`NO_ENTRY`]).
+    fn close<O>(out: &mut ChildBounds<O>, parent: u32, first: usize) {
+        let n = crate::cast::id32(out.nodes.len() - first);
+        match out.nodes.get_mut(parent as usize) {
+            Some(p) => (p.first_child, p.n_children) = (crate::cast::id32(first), n),
+            None => out.top = n,
+        }
+    }
+
+    /// Credits a step of the group whose entry is `entry` (action `a` at level `steps`,
+    /// reward sum `rsum`) to that entry's own rollout and to its ancestors'.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn credit<O>(
+        &self,
+        out: &mut ChildBounds<O>,
+        entry: u32,
+        steps: usize,
+        a: usize,
+        disc: &[f64; CHILD_LEVELS + 1],
+        w: f64,
+        rsum: f64,
+    ) {
+        let mut e = entry;
+        while e != NO_ENTRY {
+            let level = self.level[e as usize] as usize;
+            let bound = &mut out.nodes[e as usize].bound;
+            if level == steps {
+                bound.action = a;
+            }
+            bound.value += disc[level] * w * rsum;
+            e = self.parent[e as usize];
+        }
+    }
+
+    /// Adds to each entry's value the trivial bound of its particles still in `groups` when
+    /// the rollout stops at depth D, as a rollout of its own does (γ^(level − j)·w·n·floor).
+    fn add_floor<O>(
+        &mut self,
+        out: &mut ChildBounds<O>,
+        groups: &[Group],
+        disc: &[f64; CHILD_LEVELS + 1],
+        w: f64,
+        floor: f64,
+    ) {
+        self.stop_counts.clear();
+        self.stop_counts.resize(out.nodes.len(), 0);
+        for g in groups {
+            let mut e = g.entry;
+            while e != NO_ENTRY {
+                self.stop_counts[e as usize] += g.len;
+                e = self.parent[e as usize];
+            }
+        }
+        for ((node, &n), &level) in out.nodes.iter_mut().zip(&self.stop_counts).zip(&self.level) {
+            if n > 0 {
+                node.bound.value += disc[level as usize] * w * f64::from(n) * floor;
+            }
+        }
+    }
+}
+
 /// The default-policy lower bound: a **belief-level branching rollout** as in the C++ code.
 ///
 /// At every rollout node the policy picks one action for the whole particle set; every
@@ -763,11 +876,8 @@ pub struct DefaultPolicyLowerBound<Pol, S, O> {
     next_ids: Vec<u32>,
     next_groups: Vec<Group>,
     stepper: ParticleStepper<S, O>,
-    /// Per entry of the rollout's [`ChildBounds`]: its parent entry, its level (1 for the
-    /// node's children), and its particles left when the rollout stops at depth D.
-    entry_parent: Vec<u32>,
-    entry_level: Vec<u32>,
-    stop_counts: Vec<u32>,
+    /// What the rollout's [`ChildBounds`] need while they are built.
+    entries: Entries,
 }
 
 impl<Pol, S, O> DefaultPolicyLowerBound<Pol, S, O> {
@@ -783,9 +893,7 @@ impl<Pol, S, O> DefaultPolicyLowerBound<Pol, S, O> {
             next_ids: Vec::new(),
             next_groups: Vec::new(),
             stepper: ParticleStepper::default(),
-            entry_parent: Vec::new(),
-            entry_level: Vec::new(),
-            stop_counts: Vec::new(),
+            entries: Entries::default(),
         }
     }
 }
@@ -806,14 +914,8 @@ where
             v.reserve(setup.scenarios.saturating_sub(v.len()));
         }
         // A level holds at most K groups, so a rollout lists at most CHILD_LEVELS · K entries.
-        let entries = setup.scenarios.saturating_mul(CHILD_LEVELS);
-        for v in [
-            &mut self.entry_parent,
-            &mut self.entry_level,
-            &mut self.stop_counts,
-        ] {
-            v.reserve(entries.saturating_sub(v.len()));
-        }
+        self.entries
+            .reserve(setup.scenarios.saturating_mul(CHILD_LEVELS));
         Ok(())
     }
 
@@ -871,8 +973,7 @@ impl<Pol, S: Clone, O: Copy + Eq + std::hash::Hash> DefaultPolicyLowerBound<Pol,
         self.cur_ids.clear();
         self.cur_ids.extend_from_slice(ids);
         self.cur_groups.clear();
-        self.entry_parent.clear();
-        self.entry_level.clear();
+        self.entries.clear();
         if !states.is_empty() {
             self.cur_groups.push(Group {
                 start: 0,
@@ -896,7 +997,8 @@ impl<Pol, S: Clone, O: Copy + Eq + std::hash::Hash> DefaultPolicyLowerBound<Pol,
                 value += disc * w * self.cur_states.len() as f64 * floor;
                 if let Some(out) = out.as_deref_mut() {
                     if at_depth {
-                        self.add_entries_floor(out, &entry_disc, w, floor);
+                        self.entries
+                            .add_floor(out, &self.cur_groups, &entry_disc, w, floor);
                     } else {
                         out.clear();
                     }
@@ -937,40 +1039,17 @@ impl<Pol, S: Clone, O: Copy + Eq + std::hash::Hash> DefaultPolicyLowerBound<Pol,
                 ctx.count_steps(len as usize);
                 value += disc * w * rsum;
                 if let Some(out) = out.as_deref_mut() {
-                    // The group's entry and its ancestors' own rollouts take this step too.
-                    let mut e = entry;
-                    while e != NO_ENTRY {
-                        let level = self.entry_level[e as usize] as usize;
-                        let bound = &mut out.nodes[e as usize].bound;
-                        if level == steps {
-                            bound.action = a;
-                        }
-                        bound.value += entry_disc[level] * w * rsum;
-                        e = self.entry_parent[e as usize];
-                    }
+                    self.entries
+                        .credit(out, entry, steps, a, &entry_disc, w, rsum);
                 }
                 let (next_groups, mut start) = (&mut self.next_groups, self.next_states.len());
-                let (parents, levels) = (&mut self.entry_parent, &mut self.entry_level);
+                let entries = &mut self.entries;
                 let mut new_entries = if listed { out.as_deref_mut() } else { None };
                 let first_new = new_entries.as_ref().map_or(0, |o| o.nodes.len());
                 self.stepper
                     .split_into(&mut self.next_states, &mut self.next_ids, |obs, len| {
                         let child_entry = match new_entries.as_deref_mut() {
-                            Some(o) => {
-                                o.nodes.push(ChildBound {
-                                    obs,
-                                    len,
-                                    bound: ValuedAction {
-                                        action: worst.action,
-                                        value: 0.0,
-                                    },
-                                    first_child: 0,
-                                    n_children: 0,
-                                });
-                                parents.push(entry);
-                                levels.push(crate::cast::id32(steps + 1));
-                                crate::cast::id32(o.nodes.len() - 1)
-                            }
+                            Some(o) => entries.push(o, entry, steps + 1, obs, len, worst.action),
                             None => entry,
                         };
                         next_groups.push(Group {
@@ -982,14 +1061,7 @@ impl<Pol, S: Clone, O: Copy + Eq + std::hash::Hash> DefaultPolicyLowerBound<Pol,
                         start += len as usize;
                     });
                 if let Some(o) = new_entries {
-                    let n = crate::cast::id32(o.nodes.len() - first_new);
-                    match o.nodes.get_mut(entry as usize) {
-                        Some(parent) => {
-                            parent.first_child = crate::cast::id32(first_new);
-                            parent.n_children = n;
-                        }
-                        None => o.top = n,
-                    }
+                    Entries::close(o, entry, first_new);
                 }
             }
             std::mem::swap(&mut self.cur_states, &mut self.next_states);
@@ -1005,36 +1077,6 @@ impl<Pol, S: Clone, O: Copy + Eq + std::hash::Hash> DefaultPolicyLowerBound<Pol,
         }
         let action = first_action.unwrap_or(worst.action);
         Ok(ValuedAction { action, value })
-    }
-
-    /// Adds to each listed entry's value the trivial bound of its particles still in the
-    /// rollout when it stops at depth D, as a rollout of its own does (γ^(level − j)·w·n·floor).
-    fn add_entries_floor(
-        &mut self,
-        out: &mut ChildBounds<O>,
-        entry_disc: &[f64; CHILD_LEVELS + 1],
-        w: f64,
-        floor: f64,
-    ) {
-        self.stop_counts.clear();
-        self.stop_counts.resize(out.nodes.len(), 0);
-        for g in &self.cur_groups {
-            let mut e = g.entry;
-            while e != NO_ENTRY {
-                self.stop_counts[e as usize] += g.len;
-                e = self.entry_parent[e as usize];
-            }
-        }
-        for ((node, &n), &level) in out
-            .nodes
-            .iter_mut()
-            .zip(&self.stop_counts)
-            .zip(&self.entry_level)
-        {
-            if n > 0 {
-                node.bound.value += entry_disc[level as usize] * w * f64::from(n) * floor;
-            }
-        }
     }
 }
 
