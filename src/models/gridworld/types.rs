@@ -102,12 +102,10 @@ impl Shift {
     /// (dx, dy).
     #[inline]
     pub fn offset(self) -> (i32, i32) {
-        match self {
-            Shift::East => (1, 0),
-            Shift::North => (0, 1),
-            Shift::West => (-1, 0),
-            Shift::South => (0, -1),
-        }
+        // A table, not a `match`: the compiler made the match a jump table, and a jump on a
+        // drawn shift mispredicts (7–10% of a 5,000-particle query's samples were on it).
+        const OFFSETS: [(i32, i32); 4] = [(1, 0), (0, 1), (-1, 0), (0, -1)];
+        OFFSETS[self as usize]
     }
 }
 
