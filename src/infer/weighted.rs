@@ -131,38 +131,79 @@ impl<K: Ord + Clone> Tally<K> {
         }
     }
 
-    #[inline]
-    pub(super) fn add(&mut self, k: &K, w: f64) {
-        if let Some(m) = self.many.as_mut() {
-            let e = m.entry(k.clone()).or_insert((0.0, 0.0));
-            e.0 += w;
-            e.1 += w * w;
-            return;
+    /// The tally of every (key, w), in turn. A run of equal keys is summed in registers and
+    /// stored once: added to the entry one by one, each addition would wait on the store of
+    /// the one before (a tenth of a 5,000-particle query's samples were on it). The additions
+    /// are the same, in the same order, so every sum is bit for bit that of adding one item at
+    /// a time. (Adding every item to four register sums, as `w` or `+0.0`, so that no branch
+    /// depends on the key, took 30 more instructions per item and 5% more time.)
+    pub(super) fn of(items: impl IntoIterator<Item = (K, f64)>) -> Self {
+        let mut tally = Tally::new();
+        let mut run: Option<(K, f64, f64)> = None;
+        for (k, w) in items {
+            match &mut run {
+                Some((cur, s, s2)) if *cur == k => {
+                    *s += w;
+                    *s2 += w * w;
+                }
+                _ => {
+                    if let Some((cur, s, s2)) = run.take() {
+                        tally.store(cur, s, s2);
+                    }
+                    let (s, s2) = tally.load(&k);
+                    run = Some((k, s + w, s2 + w * w));
+                }
+            }
         }
-        // The key of the last visit first: outputs repeat.
-        if let Some(e) = self.few.get_mut(self.last)
+        if let Some((cur, s, s2)) = run {
+            tally.store(cur, s, s2);
+        }
+        tally
+    }
+
+    /// The sums of `k` so far ((0, 0) for a new key, which `store` then adds).
+    #[inline]
+    fn load(&mut self, k: &K) -> (f64, f64) {
+        if let Some(m) = &self.many {
+            return m.get(k).copied().unwrap_or((0.0, 0.0));
+        }
+        // The key of the last run first: outputs repeat.
+        if let Some(e) = self.few.get(self.last)
             && e.0 == *k
         {
-            e.1 += w;
-            e.2 += w * w;
+            return (e.1, e.2);
+        }
+        match self.few.iter().position(|e| e.0 == *k) {
+            Some(i) => {
+                self.last = i;
+                (self.few[i].1, self.few[i].2)
+            }
+            None => (0.0, 0.0),
+        }
+    }
+
+    /// Sets the sums of `k`, the key `load` was last given.
+    #[inline]
+    fn store(&mut self, k: K, s: f64, s2: f64) {
+        if let Some(m) = self.many.as_mut() {
+            m.insert(k, (s, s2));
             return;
         }
-        if let Some((i, e)) = self.few.iter_mut().enumerate().find(|(_, e)| e.0 == *k) {
-            e.1 += w;
-            e.2 += w * w;
-            self.last = i;
+        if let Some(e) = self.few.get_mut(self.last)
+            && e.0 == k
+        {
+            e.1 = s;
+            e.2 = s2;
             return;
         }
         if self.few.len() < Self::FEW {
             self.last = self.few.len();
-            self.few.push((k.clone(), w, w * w));
+            self.few.push((k, s, s2));
             return;
         }
         let mut m: BTreeMap<K, (f64, f64)> =
             self.few.drain(..).map(|(k, a, b)| (k, (a, b))).collect();
-        let e = m.entry(k.clone()).or_insert((0.0, 0.0));
-        e.0 += w;
-        e.1 += w * w;
+        m.insert(k, (s, s2));
         self.many = Some(m);
     }
 
@@ -366,14 +407,13 @@ impl<O> Weighted<O> {
     /// The marginal distribution of a site: (value → (Σw, Σw²)), plus the mass where absent.
     pub(super) fn marginal(&self, addr: &str, with_se: bool) -> Result<Table> {
         let key = self.key(addr, "marginal")?;
-        let mut acc: Tally<&Value> = Tally::new();
         let mut seen = false;
-        for (v, w) in self.site_values(&key).zip(&self.weights) {
-            if let Some(v) = v {
-                seen = true;
-                acc.add(&v, *w);
-            }
-        }
+        let acc = Tally::of(
+            self.site_values(&key)
+                .zip(&self.weights)
+                .filter_map(|(v, w)| v.map(|v| (v, *w)))
+                .inspect(|_| seen = true),
+        );
         if !seen {
             return Err(Error::SiteNotVisited {
                 handler: "marginal",
@@ -450,10 +490,7 @@ impl<O> Weighted<O> {
 
 impl<O: Ord + Clone> Weighted<O> {
     pub(super) fn distribution(&self) -> Vec<(O, f64, f64)> {
-        let mut acc: Tally<&O> = Tally::new();
-        for (o, w) in self.outputs.iter().zip(&self.weights) {
-            acc.add(&o, *w);
-        }
+        let acc = Tally::of(self.outputs.iter().zip(self.weights.iter().copied()));
         acc.into_sorted()
             .into_iter()
             .map(|(o, p, s2)| {
@@ -485,7 +522,47 @@ impl<O: Ord + Clone + std::fmt::Debug> Weighted<O> {
 
 #[cfg(test)]
 mod tests {
-    use super::ExpCache;
+    use std::collections::BTreeMap;
+
+    use super::{ExpCache, Tally};
+
+    /// `Tally::of`'s sums are bit for bit those of adding each weight to its key's sums in turn,
+    /// with few keys (the list) and with many (past 32: the map), and runs of equal keys.
+    #[test]
+    fn tallied_runs_are_the_sums_in_order() {
+        for keys in [3u64, 5, 40, 200] {
+            let mut state = 0x2545_f491_4f6c_dd1d_u64 ^ keys;
+            let mut items = Vec::new();
+            for _ in 0..3000 {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                // Long runs of one key, then a jump: what a skewed discrete output gives.
+                let k = if state.is_multiple_of(4) {
+                    (state >> 8) % keys
+                } else {
+                    items.last().map_or(0, |(k, _)| *k)
+                };
+                let w = f64::from(u32::try_from(state >> 40).unwrap()) * 1e-7 + 0.1;
+                items.push((k, w));
+            }
+            let mut want: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
+            for &(k, w) in &items {
+                let e = want.entry(k).or_insert((0.0, 0.0));
+                e.0 += w;
+                e.1 += w * w;
+            }
+            let got = Tally::of(items.iter().copied()).into_sorted();
+            let want: Vec<(u64, f64, f64)> =
+                want.into_iter().map(|(k, (a, b))| (k, a, b)).collect();
+            assert_eq!(got.len(), want.len(), "{keys} keys");
+            for (g, w) in got.iter().zip(&want) {
+                assert_eq!(g.0, w.0);
+                assert_eq!(g.1.to_bits(), w.1.to_bits(), "Σw of key {}", g.0);
+                assert_eq!(g.2.to_bits(), w.2.to_bits(), "Σw² of key {}", g.0);
+            }
+        }
+    }
 
     #[test]
     fn cached_exponentials_are_the_exponentials() {
