@@ -109,7 +109,7 @@ macro_rules! assignment_effect {
             /// The entry naming the unblocked visit `addr`, if any.
             #[inline(always)]
             fn entry(&self, blocked: bool, addr: &$crate::effects::Addr) -> Option<usize> {
-                if blocked || self.data.is_empty() {
+                if blocked {
                     return None;
                 }
                 self.sites.find(self.data, addr)

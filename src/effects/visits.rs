@@ -150,24 +150,104 @@ impl<'a> VisitLog<'a> {
 }
 
 /// An [`Assignment`]'s entries resolved to the model's sites, so that matching a site visit
-/// is a pointer comparison.
+/// is a pointer comparison, and, for a site without an index, one table look-up.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Resolved {
     sites: Box<[Option<&'static SiteInfo>]>,
+    /// The address of the graph's first site: the graph's sites are one static array, so a
+    /// visit's site is the array's element `(address − first) / size` when it lies inside.
+    first: usize,
+    /// Per site of the graph, in its order: the first entry naming it ([`NO_ENTRY`] for none),
+    /// or [`SEARCH`] for an indexed site (its entries differ by index: compared one by one)
+    /// and for a site some entry gives an index it does not have.
+    /// Empty while unbound (every visit is then compared with every entry).
+    by_site: Box<[u32]>,
+    /// Bit `k` set: no entry names the graph's site `k` (`by_site[k]` is [`NO_ENTRY`]), for
+    /// the first 64 sites: the usual visit, of a site the assignment does not name, is
+    /// dismissed by one bit test.
+    unnamed: u64,
 }
+
+/// In [`Resolved::by_site`]: no entry names the site.
+const NO_ENTRY: u32 = u32::MAX;
+/// In [`Resolved::by_site`]: an indexed site, whose entries are compared one by one.
+const SEARCH: u32 = u32::MAX - 1;
 
 impl Resolved {
     /// Resolves every entry's name against `graph` (an unknown name stays unresolved: the
     /// names check refuses it before any query).
     pub(crate) fn new(data: &Assignment, graph: &'static Graph) -> Self {
+        let sites: Box<[Option<&'static SiteInfo>]> =
+            data.iter().map(|(k, _)| graph.site(&k.name)).collect();
+        // An assignment of four billion entries is not a table this can index: it is searched.
+        let small = u32::try_from(sites.len()).is_ok_and(|n| n < SEARCH);
+        let by_site = if small {
+            graph
+                .sites
+                .iter()
+                .map(|site| {
+                    let naming = || {
+                        sites
+                            .iter()
+                            .zip(data.iter())
+                            .enumerate()
+                            .filter(|(_, (s, _))| s.is_some_and(|s| std::ptr::eq(s, site)))
+                            .map(|(i, (_, (k, _)))| (i, k))
+                    };
+                    // An index on an entry for a site without one is refused before a query,
+                    // but a run outside one (or a hand-written model) may meet it: searched,
+                    // as are indexed sites.
+                    if site.indexed || naming().any(|(_, k)| !k.index.is_empty()) {
+                        return SEARCH;
+                    }
+                    naming()
+                        .next()
+                        .map_or(NO_ENTRY, |(i, _)| crate::cast::id32(i))
+                })
+                .collect()
+        } else {
+            Box::default()
+        };
+        let unnamed = by_site
+            .iter()
+            .take(64)
+            .enumerate()
+            .filter(|(_, e)| **e == NO_ENTRY)
+            .fold(0u64, |m, (k, _)| m | 1 << k);
         Resolved {
-            sites: data.iter().map(|(k, _)| graph.site(&k.name)).collect(),
+            sites,
+            first: graph.sites.as_ptr().addr(),
+            by_site,
+            unnamed,
         }
     }
 
     /// The entry of `data` naming the visit `addr`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn find(&self, data: &Assignment, addr: &Addr) -> Option<usize> {
+        // A site outside the graph's array (another model's) is past the table's end: the
+        // subtraction wraps to a huge offset.
+        let offset = std::ptr::from_ref(addr.site)
+            .addr()
+            .wrapping_sub(self.first);
+        let k = offset / std::mem::size_of::<SiteInfo>();
+        if addr.index.is_empty() {
+            // A site without an index, visited without one: its entry, if any.
+            if k < 64 && self.unnamed & (1 << k) != 0 {
+                return None;
+            }
+            if let Some(&i) = self.by_site.get(k)
+                && i != SEARCH
+            {
+                return (i != NO_ENTRY).then_some(i as usize);
+            }
+        }
+        self.search(data, addr)
+    }
+
+    /// The entry of `data` naming the visit `addr`, compared entry by entry.
+    #[inline]
+    fn search(&self, data: &Assignment, addr: &Addr) -> Option<usize> {
         for (i, (k, _)) in data.iter().enumerate() {
             // An entry not resolved (an effect never bound to a model) matches by name.
             let hit = match self.sites.get(i).copied().flatten() {
@@ -217,6 +297,75 @@ pub(crate) fn not_visited(handler: &'static str, site: String, graph: &Graph) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::effects::{Index, SiteKind};
+
+    const fn site(name: &'static str, arity: u8) -> SiteInfo {
+        SiteInfo {
+            name,
+            kind: SiteKind::Sample,
+            indexed: arity > 0,
+            arity,
+            parents: &[],
+            arguments: &[],
+        }
+    }
+
+    static SITES: [SiteInfo; 4] = [site("a", 0), site("x", 1), site("b", 0), site("c", 0)];
+    static GRAPH: Graph = Graph {
+        model: "m",
+        arguments: &[],
+        sites: &SITES,
+        output_parents: &[],
+    };
+    /// A site of another model, with a name the graph has too.
+    static OTHER: [SiteInfo; 1] = [site("a", 0)];
+
+    /// The table look-up finds what comparing entry by entry finds, for every visit: sites
+    /// named or not, indexed ones, an index where the site has none (refused before a query,
+    /// not here), a site of another model, and an effect never bound (no table).
+    #[test]
+    fn looked_up_entries_are_the_searched_ones() {
+        let data = Assignment::new()
+            .with("x[2]", 1.0)
+            .and_then(|d| d.with("b", 2.0))
+            .and_then(|d| d.with("x[5]", 3.0))
+            .and_then(|d| d.with("c[1]", 4.0))
+            .and_then(|d| d.with("a", 5.0))
+            .unwrap();
+        let bound = Resolved::new(&data, &GRAPH);
+        let unbound = Resolved::default();
+        let mut visits = Vec::new();
+        for s in SITES.iter().chain(&OTHER) {
+            for ix in [
+                Index::NONE,
+                Index::new(&[1]),
+                Index::new(&[2]),
+                Index::new(&[5]),
+            ] {
+                visits.push(Addr { site: s, index: ix });
+            }
+        }
+        let mut hits = 0;
+        for addr in &visits {
+            let want = bound.search(&data, addr);
+            assert_eq!(bound.find(&data, addr), want, "{addr}");
+            hits += usize::from(want.is_some());
+            // Unbound: every entry matches by name.
+            assert_eq!(unbound.find(&data, addr), data.find(addr), "{addr} unbound");
+        }
+        // x[2], x[5], b, c[1] and a: each found once (OTHER's `a` is another site).
+        assert_eq!(hits, 5);
+        let a = Addr {
+            site: &SITES[0],
+            index: Index::NONE,
+        };
+        assert_eq!(bound.find(&data, &a), Some(4));
+        let other_a = Addr {
+            site: &OTHER[0],
+            index: Index::NONE,
+        };
+        assert_eq!(bound.find(&data, &other_a), None);
+    }
 
     #[test]
     fn each_part_sees_its_own_flags() {
