@@ -362,7 +362,7 @@ impl<A, Z, G: rand::Rng> StepSampler<'_, A, Z, G> {
     /// Scores evidence, or draws a value unless one is set.
     #[inline(always)]
     fn draw<D: Distribution<f64>>(&mut self, msg: &mut Msg<'_, D, f64>) -> Result<()> {
-        self.visited.visit(msg.addr.site)?;
+        self.visited.visit(&msg.addr)?;
         if msg.is_observed() && msg.value.is_some() {
             // The base runners' scoring: zero probability prunes, +∞ or NaN is an error.
             let mut zero_site = None;

@@ -26,9 +26,10 @@ pub struct SiteInfo {
     pub kind: SiteKind,
     /// Whether the site carries a run-time index (`x[t]`). A site that one run of the model's
     /// body may visit more than once must be indexed (`#[model]` requires it of every site in
-    /// a loop; a hand-written [`Model`](crate::effects::Model) must keep the rule): the base
-    /// runners check the site limit at indexed sites as they are visited, and at the others
-    /// only once the execution ends.
+    /// a loop; a hand-written [`Model`](crate::effects::Model) must keep the rule, and give
+    /// every visit of an indexed site a non-empty [`Index`]): the base runners check the site
+    /// limit at the visits that carry an index as they come, and at the others only once the
+    /// execution ends.
     pub indexed: bool,
     /// The number of index components (0 when not indexed).
     pub arity: u8,

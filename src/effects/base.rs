@@ -40,13 +40,16 @@ pub const DEFAULT_MAX_SITES: usize = 1_000_000;
 /// [`check`](Self::check) after its own handling of pruning (importance sampling, the
 /// bridge's step sampler).
 ///
-/// Only an indexed site can be visited without bound: a site in a loop must carry an index
-/// (`#[model]` requires it; a hand-written [`Model`](crate::effects::Model) must keep the same
-/// rule, see [`SiteInfo::indexed`]), and every other site is visited at most once per run of
-/// the model's body (a counterfactual runs it twice in one execution: still bounded). So the
-/// limit is checked at indexed sites as they are visited, and for the rest once the execution
-/// is over. A check at every site would cost a return path per site (a third of the time of a
-/// run of four sites).
+/// Only a site visited with an index can be visited without bound: a site in a loop must
+/// carry an index (`#[model]` requires it; a hand-written [`Model`](crate::effects::Model)
+/// must keep the same rule, see [`SiteInfo::indexed`]), and every other site is visited at
+/// most once per run of the model's body (a counterfactual runs it twice in one execution:
+/// still bounded). So the limit is checked at the visits that carry an index as they come,
+/// and for the rest once the execution is over. A check at every site would cost a return
+/// path per site (a third of the time of a run of four sites). The test is on the visit's
+/// index, not on [`SiteInfo::indexed`]: `#[model]` gives a site without one the constant
+/// [`Index::NONE`](crate::effects::Index::NONE), so the test folds away, where reading the
+/// flag from a model's static in another crate took seven instructions a site.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SiteCount {
     visited: usize,
@@ -60,12 +63,12 @@ impl SiteCount {
         SiteCount { visited: 0, max }
     }
 
-    /// Counts one visit of `site`: [`Error::TooManySites`] past the limit when the site is
-    /// indexed.
+    /// Counts one visit of `addr`: [`Error::TooManySites`] past the limit when it carries an
+    /// index.
     #[inline(always)]
-    pub(crate) fn visit(&mut self, site: &SiteInfo) -> Result<()> {
+    pub(crate) fn visit(&mut self, addr: &Addr) -> Result<()> {
         self.visited += 1;
-        if site.indexed {
+        if !addr.index.is_empty() {
             return self.check();
         }
         Ok(())
@@ -166,7 +169,7 @@ impl<G: rand::Rng, R: Real> Sampler<G, R> {
 impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        self.visited.visit(msg.addr.site)?;
+        self.visited.visit(&msg.addr)?;
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());
@@ -359,7 +362,7 @@ impl<R: Real> Enumerator<R> {
 impl<R: Real> Handler<R> for Enumerator<R> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        self.visited.visit(msg.addr.site)?;
+        self.visited.visit(&msg.addr)?;
         if msg.is_cut() {
             msg.log_prob = R::zero();
             return Ok(());
