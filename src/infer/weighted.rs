@@ -115,95 +115,77 @@ impl<R: Real, H: Handler<R>> Handler<R> for Recorder<'_, H> {
 /// case of discrete outputs), a sorted map past that.
 pub(crate) struct Tally<K> {
     few: Vec<(K, f64, f64)>,
-    /// The entry of `few` the last key went to.
-    last: usize,
     many: Option<BTreeMap<K, (f64, f64)>>,
 }
 
 impl<K: Ord + Clone> Tally<K> {
     const FEW: usize = 32;
 
-    pub(super) fn new() -> Self {
-        Tally {
-            few: Vec::new(),
-            last: 0,
-            many: None,
-        }
-    }
-
-    /// The tally of every (key, w), in turn. A run of equal keys is summed in registers and
-    /// stored once: added to the entry one by one, each addition would wait on the store of
-    /// the one before (a tenth of a 5,000-particle query's samples were on it). The additions
+    /// The tally of every (key, w), in turn.
+    ///
+    /// A run of equal keys is summed in registers and stored once: added to its entry item by
+    /// item, each addition would wait on the store of the one before (a tenth of a
+    /// 5,000-particle query's samples were on it). Where the key changes, the next key's entry
+    /// is found by comparing it with every entry, without an exit at the match: the keys of a
+    /// sample alternate at random, and an exit that depends on them mispredicts. The additions
     /// are the same, in the same order, so every sum is bit for bit that of adding one item at
     /// a time. (Adding every item to four register sums, as `w` or `+0.0`, so that no branch
-    /// depends on the key, took 30 more instructions per item and 5% more time.)
+    /// depends on the key at all, took 30 more instructions per item and 5% more time.)
     pub(super) fn of(items: impl IntoIterator<Item = (K, f64)>) -> Self {
-        let mut tally = Tally::new();
-        let mut run: Option<(K, f64, f64)> = None;
-        for (k, w) in items {
-            match &mut run {
-                Some((cur, s, s2)) if *cur == k => {
-                    *s += w;
-                    *s2 += w * w;
-                }
-                _ => {
-                    if let Some((cur, s, s2)) = run.take() {
-                        tally.store(cur, s, s2);
-                    }
-                    let (s, s2) = tally.load(&k);
-                    run = Some((k, s + w, s2 + w * w));
+        let mut tally = Tally {
+            few: Vec::new(),
+            many: None,
+        };
+        let mut items = items.into_iter();
+        let Some((first, w)) = items.next() else {
+            return tally;
+        };
+        tally.few.push((first, 0.0, 0.0));
+        // The current run's entry, and its sums so far.
+        let mut cur = 0;
+        let (mut s, mut s2) = (w, w * w);
+        for (k, w) in items.by_ref() {
+            if tally.few[cur].0 == k {
+                s += w;
+                s2 += w * w;
+                continue;
+            }
+            tally.few[cur].1 = s;
+            tally.few[cur].2 = s2;
+            let mut found = usize::MAX;
+            for (i, e) in tally.few.iter().enumerate() {
+                if e.0 == k {
+                    found = i;
                 }
             }
+            if found == usize::MAX {
+                if tally.few.len() == Self::FEW {
+                    tally.add_to_map(k, w, items);
+                    return tally;
+                }
+                found = tally.few.len();
+                tally.few.push((k, 0.0, 0.0));
+            }
+            cur = found;
+            s = tally.few[cur].1 + w;
+            s2 = tally.few[cur].2 + w * w;
         }
-        if let Some((cur, s, s2)) = run {
-            tally.store(cur, s, s2);
-        }
+        tally.few[cur].1 = s;
+        tally.few[cur].2 = s2;
         tally
     }
 
-    /// The sums of `k` so far ((0, 0) for a new key, which `store` then adds).
-    #[inline]
-    fn load(&mut self, k: &K) -> (f64, f64) {
-        if let Some(m) = &self.many {
-            return m.get(k).copied().unwrap_or((0.0, 0.0));
-        }
-        // The key of the last run first: outputs repeat.
-        if let Some(e) = self.few.get(self.last)
-            && e.0 == *k
-        {
-            return (e.1, e.2);
-        }
-        match self.few.iter().position(|e| e.0 == *k) {
-            Some(i) => {
-                self.last = i;
-                (self.few[i].1, self.few[i].2)
-            }
-            None => (0.0, 0.0),
-        }
-    }
-
-    /// Sets the sums of `k`, the key `load` was last given.
-    #[inline]
-    fn store(&mut self, k: K, s: f64, s2: f64) {
-        if let Some(m) = self.many.as_mut() {
-            m.insert(k, (s, s2));
-            return;
-        }
-        if let Some(e) = self.few.get_mut(self.last)
-            && e.0 == k
-        {
-            e.1 = s;
-            e.2 = s2;
-            return;
-        }
-        if self.few.len() < Self::FEW {
-            self.last = self.few.len();
-            self.few.push((k, s, s2));
-            return;
-        }
+    /// Past [`Self::FEW`] keys: the list becomes a map, to which `(k, w)` and the rest of the
+    /// items are added one by one.
+    #[cold]
+    fn add_to_map(&mut self, k: K, w: f64, rest: impl Iterator<Item = (K, f64)>) {
         let mut m: BTreeMap<K, (f64, f64)> =
             self.few.drain(..).map(|(k, a, b)| (k, (a, b))).collect();
-        m.insert(k, (s, s2));
+        for (k, w) in std::iter::once((k, w)).chain(rest) {
+            let e = m.entry(k).or_insert((0.0, 0.0));
+            e.0 += w;
+            e.1 += w * w;
+        }
         self.many = Some(m);
     }
 
