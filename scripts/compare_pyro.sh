@@ -10,7 +10,8 @@
 # Pyro lives in a throwaway virtualenv under $WORK (default /tmp/cardespot-pyro; delete it to
 # reinstall), with the versions pinned below; pip needs to reach PyPI. Prints, per round and
 # query, Pyro's median ms per query (over 5 batches of 200) and criterion's median for ours, then
-# the ratios Pyro / ours (min / median / max over the rounds).
+# the ratios Pyro / ours (min / median / max over the rounds), and the fastest round of each
+# side against the other's.
 set -euo pipefail
 
 rounds=${1:-3}
@@ -48,6 +49,7 @@ ours_ms() {
 printf '%-6s %-4s %12s %12s %8s\n' round kind "pyro ms" "ours ms" ratio
 ratios_do=()
 ratios_see=()
+pyro_do=() pyro_see=() ours_do=() ours_see=()
 for r in $(seq 1 "$rounds"); do
   pyro_out=$(cd "$repo/scripts" && "$py" pyro_gridworld.py 5 200) \
     || { echo "the Pyro script failed (its output above)" >&2; exit 1; }
@@ -58,7 +60,11 @@ for r in $(seq 1 "$rounds"); do
     [ -n "$p" ] && [ -n "$o" ] && [ "$o" != 0.0000 ] || { echo "no figure for $kind (pyro '$p', ours '$o')" >&2; exit 1; }
     ratio=$(awk -v p="$p" -v o="$o" 'BEGIN { printf "%.1f", p / o }')
     printf '%-6s %-4s %12s %12s %8s\n' "$r" "$kind" "$p" "$o" "$ratio"
-    if [ "$kind" = do ]; then ratios_do+=("$ratio"); else ratios_see+=("$ratio"); fi
+    if [ "$kind" = do ]; then
+      ratios_do+=("$ratio") pyro_do+=("$p") ours_do+=("$o")
+    else
+      ratios_see+=("$ratio") pyro_see+=("$p") ours_see+=("$o")
+    fi
   done
 done
 
@@ -68,3 +74,14 @@ summary() {
 }
 summary do "${ratios_do[@]}"
 summary see "${ratios_see[@]}"
+# The fastest round of each side, against each other: on a shared machine a slow round is
+# someone else's load, and it can fall on either side of a pair.
+fastest() {
+  local kind=$1 p o
+  p=$(printf '%s\n' "${@:2:$(( ($# - 1) / 2 ))}" | sort -g | head -1)
+  o=$(printf '%s\n' "${@:$(( 2 + ($# - 1) / 2 ))}" | sort -g | head -1)
+  awk -v k="$kind" -v p="$p" -v o="$o" \
+    'BEGIN { printf "%s: fastest rounds, Pyro %s ms / ours %s ms = %.1f\n", k, p, o, p / o }'
+}
+fastest do "${pyro_do[@]}" "${ours_do[@]}"
+fastest see "${pyro_see[@]}" "${ours_see[@]}"
