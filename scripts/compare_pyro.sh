@@ -8,10 +8,13 @@
 #   scripts/compare_pyro.sh [ROUNDS]
 #
 # Pyro lives in a throwaway virtualenv under $WORK (default /tmp/cardespot-pyro; delete it to
-# reinstall), with the versions pinned below; pip needs to reach PyPI. Prints, per round and
-# query, Pyro's median ms per query (over 5 batches of 200) and criterion's median for ours, then
-# the ratios Pyro / ours (min / median / max over the rounds), and the fastest round of each
-# side against the other's.
+# reinstall), with the versions pinned below; pip needs to reach PyPI. Both sides are timed the
+# same way: 5 batches of 200 queries after a warm-up of 50, ms per query in each batch (ours by
+# `examples/query_timing.rs`, built with --release before anything is timed; both first check
+# P(goal) against the exact answers). Prints, per round and query, each side's median batch,
+# then the ratios Pyro / ours (min / median / max over the rounds), and the fastest batch of
+# each side against the other's: on a shared machine a slow batch is someone else's load, and it
+# can fall on either side of a pair.
 set -euo pipefail
 
 rounds=${1:-3}
@@ -32,19 +35,10 @@ fi
 py="$work/bin/python"
 echo "pyro: $("$py" -c 'import torch, pyro; print("torch", torch.__version__, "pyro", pyro.__version__)')" >&2
 
-# 2. Ours: the criterion bench, built before anything is timed.
-(cd "$repo" && cargo bench --bench inference --no-run >"$work/ours-build.log" 2>&1) \
-  || { echo "cargo bench --no-run failed: see $work/ours-build.log" >&2; exit 1; }
-
-# Criterion's median for one benchmark, in ms (its output kept in $work/ours-bench.log).
-ours_ms() {
-  (cd "$repo" && cargo bench --bench inference -- --noplot --warm-up-time 1 --measurement-time 4 \
-    "gridworld_step_0_2/importance_5000_$1\$" >"$work/ours-bench.log" 2>&1) \
-    || { echo "cargo bench failed: see $work/ours-bench.log" >&2; return 1; }
-  awk '/^ +time:/ && !done { v = $4; u = $5; done = 1;
-         if (u == "ns") v /= 1e6; else if (u ~ /µs|us/) v /= 1e3; else if (u == "s") v *= 1e3;
-         printf "%.4f\n", v }' "$work/ours-bench.log"
-}
+# 2. Ours: the timing example, built before anything is timed.
+(cd "$repo" && cargo build --release --example query_timing >"$work/ours-build.log" 2>&1) \
+  || { echo "cargo build --example query_timing failed: see $work/ours-build.log" >&2; exit 1; }
+ours_bin="$repo/target/release/examples/query_timing"
 
 printf '%-6s %-4s %12s %12s %8s\n' round kind "pyro ms" "ours ms" ratio
 ratios_do=()
@@ -53,17 +47,20 @@ pyro_do=() pyro_see=() ours_do=() ours_see=()
 for r in $(seq 1 "$rounds"); do
   pyro_out=$(cd "$repo/scripts" && "$py" pyro_gridworld.py 5 200) \
     || { echo "the Pyro script failed (its output above)" >&2; exit 1; }
-  if [ "$r" = 1 ]; then grep '^check' <<<"$pyro_out" >&2 || true; fi
+  ours_out=$("$ours_bin" 5 200) || { echo "query_timing failed (its output above)" >&2; exit 1; }
+  if [ "$r" = 1 ]; then grep '^check' <<<"$pyro_out"$'\n'"$ours_out" >&2 || true; fi
   for kind in do see; do
     p=$(awk -v k="$kind" '$1 == "pyro" && $2 == k { print $3 }' <<<"$pyro_out")
-    o=$(ours_ms "${kind}_up") || exit 1
+    o=$(awk -v k="$kind" '$1 == "ours" && $2 == k { print $3 }' <<<"$ours_out")
+    pmin=$(awk -v k="$kind" '$1 == "pyro" && $2 == k { print $4 }' <<<"$pyro_out")
+    omin=$(awk -v k="$kind" '$1 == "ours" && $2 == k { print $4 }' <<<"$ours_out")
     [ -n "$p" ] && [ -n "$o" ] && [ "$o" != 0.0000 ] || { echo "no figure for $kind (pyro '$p', ours '$o')" >&2; exit 1; }
     ratio=$(awk -v p="$p" -v o="$o" 'BEGIN { printf "%.1f", p / o }')
     printf '%-6s %-4s %12s %12s %8s\n' "$r" "$kind" "$p" "$o" "$ratio"
     if [ "$kind" = do ]; then
-      ratios_do+=("$ratio") pyro_do+=("$p") ours_do+=("$o")
+      ratios_do+=("$ratio") pyro_do+=("$pmin") ours_do+=("$omin")
     else
-      ratios_see+=("$ratio") pyro_see+=("$p") ours_see+=("$o")
+      ratios_see+=("$ratio") pyro_see+=("$pmin") ours_see+=("$omin")
     fi
   done
 done
@@ -74,14 +71,13 @@ summary() {
 }
 summary do "${ratios_do[@]}"
 summary see "${ratios_see[@]}"
-# The fastest round of each side, against each other: on a shared machine a slow round is
-# someone else's load, and it can fall on either side of a pair.
+# The fastest batch of each side, against each other.
 fastest() {
   local kind=$1 p o
   p=$(printf '%s\n' "${@:2:$(( ($# - 1) / 2 ))}" | sort -g | head -1)
   o=$(printf '%s\n' "${@:$(( 2 + ($# - 1) / 2 ))}" | sort -g | head -1)
   awk -v k="$kind" -v p="$p" -v o="$o" \
-    'BEGIN { printf "%s: fastest rounds, Pyro %s ms / ours %s ms = %.1f\n", k, p, o, p / o }'
+    'BEGIN { printf "%s: fastest batches, Pyro %s ms / ours %s ms = %.1f\n", k, p, o, p / o }'
 }
 fastest do "${pyro_do[@]}" "${ours_do[@]}"
 fastest see "${pyro_see[@]}" "${ours_see[@]}"
