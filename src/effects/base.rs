@@ -232,14 +232,15 @@ pub(crate) fn score_given<D: Distribution<R>, R: Real>(
         None => R::zero(),
     };
     let raw_f = raw.to_f64();
-    if raw_f == f64::NEG_INFINITY {
-        msg.log_prob = raw;
-        if msg.is_observed() {
-            *zero_site = Some(msg.addr.site);
-        }
-        return Err(Error::pruned());
-    }
+    // One test on the usual path, a finite log-probability; the rest tells the others apart.
     if !raw_f.is_finite() {
+        if raw_f == f64::NEG_INFINITY {
+            msg.log_prob = raw;
+            if msg.is_observed() {
+                *zero_site = Some(msg.addr.site);
+            }
+            return Err(Error::pruned());
+        }
         // +∞ (a density unbounded at the value: Beta or Dirichlet with a concentration
         // below 1 on the boundary) or NaN: no weight can be formed from it.
         return Err(unbounded_density(msg.addr, msg.dist.name()));
