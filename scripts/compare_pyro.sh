@@ -18,6 +18,7 @@
 set -euo pipefail
 
 rounds=${1:-3}
+[[ $rounds =~ ^[1-9][0-9]*$ ]] || { echo "ROUNDS must be a positive whole number, got '$rounds'" >&2; exit 2; }
 work=${WORK:-/tmp/cardespot-pyro}
 repo=$(cd "$(dirname "$0")/.." && pwd)
 torch_version=2.15.0
@@ -38,7 +39,10 @@ echo "pyro: $("$py" -c 'import torch, pyro; print("torch", torch.__version__, "p
 # 2. Ours: the timing example, built before anything is timed.
 (cd "$repo" && cargo build --release --example query_timing >"$work/ours-build.log" 2>&1) \
   || { echo "cargo build --example query_timing failed: see $work/ours-build.log" >&2; exit 1; }
-ours_bin="$repo/target/release/examples/query_timing"
+target_dir=${CARGO_TARGET_DIR:-$repo/target}
+case $target_dir in /*) ;; *) target_dir="$repo/$target_dir" ;; esac  # cargo ran in $repo
+ours_bin="$target_dir/release/examples/query_timing"
+[ -x "$ours_bin" ] || { echo "no $ours_bin after the build (a build.target-dir setting?)" >&2; exit 1; }
 
 printf '%-6s %-4s %12s %12s %8s\n' round kind "pyro ms" "ours ms" ratio
 ratios_do=()
@@ -54,7 +58,9 @@ for r in $(seq 1 "$rounds"); do
     o=$(awk -v k="$kind" '$1 == "ours" && $2 == k { print $3 }' <<<"$ours_out")
     pmin=$(awk -v k="$kind" '$1 == "pyro" && $2 == k { print $4 }' <<<"$pyro_out")
     omin=$(awk -v k="$kind" '$1 == "ours" && $2 == k { print $4 }' <<<"$ours_out")
-    [ -n "$p" ] && [ -n "$o" ] && [ "$o" != 0.0000 ] || { echo "no figure for $kind (pyro '$p', ours '$o')" >&2; exit 1; }
+    [ -n "$p" ] && [ -n "$o" ] && [ -n "$pmin" ] && [ -n "$omin" ] && [ "$o" != 0.0000 ] \
+      && [ "$omin" != 0.0000 ] \
+      || { echo "no figure for $kind (pyro '$p' '$pmin', ours '$o' '$omin')" >&2; exit 1; }
     ratio=$(awk -v p="$p" -v o="$o" 'BEGIN { printf "%.1f", p / o }')
     printf '%-6s %-4s %12s %12s %8s\n' "$r" "$kind" "$p" "$o" "$ratio"
     if [ "$kind" = do ]; then

@@ -160,7 +160,8 @@ pub(crate) struct Resolved {
     /// Per site of the graph, in its order: the first entry naming it ([`NO_ENTRY`] for none),
     /// or [`SEARCH`] for an indexed site (its entries differ by index: compared one by one)
     /// and for a site some entry gives an index it does not have.
-    /// Empty while unbound (every visit is then compared with every entry).
+    /// Empty while unbound, and for an assignment too large to index with a `u32` (every visit
+    /// is then compared with every entry).
     by_site: Box<[u32]>,
     /// Bit `k` set: no entry names the graph's site `k` (`by_site[k]` is [`NO_ENTRY`]), for
     /// the first 64 sites: the usual visit, of a site the assignment does not name, is
@@ -225,8 +226,10 @@ impl Resolved {
     /// The entry of `data` naming the visit `addr`.
     #[inline(always)]
     pub(crate) fn find(&self, data: &Assignment, addr: &Addr) -> Option<usize> {
-        // A site outside the graph's array (another model's) is past the table's end: the
-        // subtraction wraps to a huge offset.
+        // A site outside the graph's array (another model's) is past the table's end: one
+        // stored before the array wraps the subtraction to a huge offset, one after it lies
+        // past the last site. Inside it, the offset is an element's: no other `SiteInfo` can
+        // overlap the array.
         let offset = std::ptr::from_ref(addr.site)
             .addr()
             .wrapping_sub(self.first);
@@ -319,6 +322,55 @@ mod tests {
     };
     /// A site of another model, with a name the graph has too.
     static OTHER: [SiteInfo; 1] = [site("a", 0)];
+
+    /// Seventy sites: past the mask's 64, the table alone answers.
+    const BIG_NAMES: [&str; 70] = [
+        "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s12", "s13",
+        "s14", "s15", "s16", "s17", "s18", "s19", "s20", "s21", "s22", "s23", "s24", "s25", "s26",
+        "s27", "s28", "s29", "s30", "s31", "s32", "s33", "s34", "s35", "s36", "s37", "s38", "s39",
+        "s40", "s41", "s42", "s43", "s44", "s45", "s46", "s47", "s48", "s49", "s50", "s51", "s52",
+        "s53", "s54", "s55", "s56", "s57", "s58", "s59", "s60", "s61", "s62", "s63", "s64", "s65",
+        "s66", "s67", "s68", "s69",
+    ];
+    static BIG: [SiteInfo; 70] = {
+        let mut sites = [const { site("", 0) }; 70];
+        let mut i = 0;
+        while i < 70 {
+            sites[i] = site(BIG_NAMES[i], 0);
+            i += 1;
+        }
+        sites
+    };
+    static BIG_GRAPH: Graph = Graph {
+        model: "big",
+        arguments: &[],
+        sites: &BIG,
+        output_parents: &[],
+    };
+
+    #[test]
+    fn sites_past_the_mask_are_found_by_the_table() {
+        let data = Assignment::new()
+            .with("s3", 1.0)
+            .and_then(|d| d.with("s66", 2.0))
+            .and_then(|d| d.with("s69", 3.0))
+            .unwrap();
+        let bound = Resolved::new(&data, &BIG_GRAPH);
+        for (k, site) in BIG.iter().enumerate() {
+            let addr = Addr {
+                site,
+                index: Index::NONE,
+            };
+            let want = match k {
+                3 => Some(0),
+                66 => Some(1),
+                69 => Some(2),
+                _ => None,
+            };
+            assert_eq!(bound.find(&data, &addr), want, "{addr}");
+            assert_eq!(bound.search(&data, &addr), want, "{addr}");
+        }
+    }
 
     /// The table look-up finds what comparing entry by entry finds, for every visit: sites
     /// named or not, indexed ones, an index where the site has none (refused before a query,

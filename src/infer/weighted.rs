@@ -124,8 +124,8 @@ impl<K: Ord + Clone> Tally<K> {
     /// The tally of every (key, w), in turn.
     ///
     /// A run of equal keys is summed in registers and stored once: added to its entry item by
-    /// item, each addition would wait on the store of the one before (a tenth of a
-    /// 5,000-particle query's samples were on it). Where the key changes, the next key's entry
+    /// item, each addition would wait on the store of the one before (the distribution of a
+    /// 5,000-particle do query was a tenth of its perf samples that way). Where the key changes, the next key's entry
     /// is found by comparing it with every entry, without an exit at the match: the keys of a
     /// sample alternate at random, and an exit that depends on them mispredicts. The additions
     /// are the same, in the same order, so every sum is bit for bit that of adding one item at
@@ -143,7 +143,9 @@ impl<K: Ord + Clone> Tally<K> {
         tally.few.push((first, 0.0, 0.0));
         // The current run's entry, and its sums so far.
         let mut cur = 0;
-        let (mut s, mut s2) = (w, w * w);
+        // Added to zero, as every key's first weight is (which makes a weight of −0.0 count
+        // as +0.0 for every key alike).
+        let (mut s, mut s2) = (0.0 + w, 0.0 + w * w);
         for (k, w) in items.by_ref() {
             if tally.few[cur].0 == k {
                 s += w;
@@ -525,7 +527,13 @@ mod tests {
                 } else {
                     items.last().map_or(0, |(k, _)| *k)
                 };
-                let w = f64::from(u32::try_from(state >> 40).unwrap()) * 1e-7 + 0.1;
+                // Zero weights too, of both signs (an underflowed weight is +0.0; −0.0 must
+                // count as it would added to a zero sum).
+                let w = match state % 16 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    _ => f64::from(u32::try_from(state >> 40).unwrap()) * 1e-7 + 0.1,
+                };
                 items.push((k, w));
             }
             let mut want: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
