@@ -47,7 +47,7 @@ fn time_batches(
     for _ in 0..batches {
         let start = Instant::now();
         for _ in 0..queries {
-            black_box(query(black_box(model))?);
+            black_box(query(model)?);
         }
         ms.push(start.elapsed().as_secs_f64() * 1e3 / queries as f64);
     }

@@ -52,8 +52,9 @@ pub(crate) fn run_recorded<M: Model<f64>, H: Handler<f64>>(
     only: Option<&[&'static SiteInfo]>,
     repeats: &mut RepeatCheck,
 ) -> Result<M::Output> {
-    repeats.clear();
     if recording {
+        // Only the recorder checks repeats.
+        repeats.clear();
         let start = records.len();
         let mut rec = Recorder {
             buf: records,
