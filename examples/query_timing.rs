@@ -11,6 +11,16 @@
 //! Prints a check of both queries against the exact answers (P(goal | do(UP)) = 0.73,
 //! P(goal | UP) = 0.2119, within 4 standard errors), then one line per query kind:
 //! `ours <kind> <median ms per query> <min> <max>` over the batches, after a warm-up batch.
+//!
+//! `query_timing --only do|see N` runs N queries of one kind and prints nothing: for counting
+//! instructions, which repeat whatever else the machine does, where times do not. Per particle,
+//! the difference of two counts over the difference of their particles:
+//!
+//! ```text
+//! valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/query_timing --only see 11
+//! valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/query_timing --only see 1
+//! # (first total − second total) / 50,000
+//! ```
 
 use std::hint::black_box;
 use std::process::ExitCode;
@@ -55,7 +65,17 @@ fn time_batches(
 }
 
 fn main() -> ExitCode {
-    let mut args = std::env::args().skip(1);
+    let all: Vec<String> = std::env::args().skip(1).collect();
+    if all.first().map(String::as_str) == Some("--only") {
+        return match only(&all[1..]) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("query_timing --only do|see N: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    let mut args = all.into_iter();
     let parse = |a: Option<String>, default: usize| match a {
         None => Ok(default),
         Some(s) => s
@@ -78,6 +98,27 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `--only KIND N`: N queries of one kind, nothing printed.
+fn only(args: &[String]) -> Result<(), String> {
+    let n: usize = match args.get(1).map(|s| s.parse()) {
+        Some(Ok(n)) => n,
+        _ => return Err(format!("expected a query count, got {:?}", args.get(1))),
+    };
+    let world = Grid::paper();
+    let s = Pos::new(0, 2);
+    let doing = grid_step(&world, s).intervene(values! { a => Action::Up });
+    let seeing = grid_step(&world, s).condition(values! { a => Action::Up });
+    for _ in 0..n {
+        let d = match args.first().map(String::as_str) {
+            Some("do") => query(&doing),
+            Some("see") => query(&seeing),
+            other => return Err(format!("expected do or see, got {other:?}")),
+        };
+        black_box(d.map_err(|e| e.to_string())?);
+    }
+    Ok(())
 }
 
 fn run(batches: usize, queries: usize) -> cardespot::Result<()> {
