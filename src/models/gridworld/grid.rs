@@ -206,8 +206,11 @@ impl Grid {
 
     #[inline]
     fn index(&self, p: Pos) -> Option<usize> {
-        (p.x >= 0 && p.y >= 0 && p.x < self.width && p.y < self.height)
-            .then(|| (p.y * self.width + p.x) as usize)
+        // One unsigned comparison per coordinate: a negative one wraps past any width.
+        let (x, y) = (p.x.cast_unsigned(), p.y.cast_unsigned());
+        let width = self.width.cast_unsigned();
+        (x < width && y < self.height.cast_unsigned())
+            .then(|| y as usize * width as usize + x as usize)
     }
 
     /// Whether `p` is on the grid.
