@@ -64,34 +64,52 @@ fn time_batches(
     Ok(ms)
 }
 
-fn main() -> ExitCode {
-    let all: Vec<String> = std::env::args().skip(1).collect();
-    if all.first().map(String::as_str) == Some("--only") {
-        return match only(&all[1..]) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("query_timing --only do|see N: {e}");
-                ExitCode::FAILURE
-            }
-        };
-    }
-    let mut args = all.into_iter();
-    let parse = |a: Option<String>, default: usize| match a {
-        None => Ok(default),
-        Some(s) => s
+/// What the command line asks for.
+enum Mode {
+    /// `BATCHES QUERIES_PER_BATCH`: the check, then the timed batches.
+    Timed { batches: usize, queries: usize },
+    /// `--only do|see N`: N queries of one kind, nothing printed.
+    Only { see: bool, n: usize },
+}
+
+/// The mode, or what is wrong with the arguments.
+fn mode(args: &[String]) -> Result<Mode, String> {
+    let number = |a: Option<&String>, default: Option<usize>| match (a, default) {
+        (None, Some(d)) => Ok(d),
+        (None, None) => Err("expected a query count".to_string()),
+        (Some(s), _) => s
             .parse::<usize>()
             .ok()
             .filter(|&n| n > 0)
             .ok_or_else(|| format!("expected a positive whole number, got `{s}`")),
     };
-    let (batches, queries) = match (parse(args.next(), 5), parse(args.next(), 200)) {
-        (Ok(b), Ok(q)) => (b, q),
-        (Err(e), _) | (_, Err(e)) => {
-            eprintln!("query_timing [BATCHES] [QUERIES_PER_BATCH]: {e}");
+    if args.first().map(String::as_str) == Some("--only") {
+        let see = match args.get(1).map(String::as_str) {
+            Some("do") => false,
+            Some("see") => true,
+            other => return Err(format!("--only takes do or see, got {other:?}")),
+        };
+        return Ok(Mode::Only {
+            see,
+            n: number(args.get(2), None)?,
+        });
+    }
+    Ok(Mode::Timed {
+        batches: number(args.first(), Some(5))?,
+        queries: number(args.get(1), Some(200))?,
+    })
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mode = match mode(&args) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("query_timing [BATCHES] [QUERIES_PER_BATCH] | --only do|see N: {e}");
             return ExitCode::FAILURE;
         }
     };
-    match run(batches, queries) {
+    match run(mode) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("query_timing: {e}");
@@ -100,32 +118,34 @@ fn main() -> ExitCode {
     }
 }
 
-/// `--only KIND N`: N queries of one kind, nothing printed.
-fn only(args: &[String]) -> Result<(), String> {
-    let n: usize = match args.get(1).map(|s| s.parse()) {
-        Some(Ok(n)) => n,
-        _ => return Err(format!("expected a query count, got {:?}", args.get(1))),
-    };
-    let world = Grid::paper();
-    let s = Pos::new(0, 2);
-    let doing = grid_step(&world, s).intervene(values! { a => Action::Up });
-    let seeing = grid_step(&world, s).condition(values! { a => Action::Up });
-    for _ in 0..n {
-        let d = match args.first().map(String::as_str) {
-            Some("do") => query(&doing),
-            Some("see") => query(&seeing),
-            other => return Err(format!("expected do or see, got {other:?}")),
-        };
-        black_box(d.map_err(|e| e.to_string())?);
-    }
-    Ok(())
+/// A warm-up batch of a quarter of the queries, as the Pyro script does, then the batches.
+fn timed(
+    model: &impl Model<f64, Output = Pos>,
+    batches: usize,
+    queries: usize,
+) -> cardespot::Result<Vec<f64>> {
+    time_batches(model, 1, (queries / 4).max(1))?;
+    time_batches(model, batches, queries)
 }
 
-fn run(batches: usize, queries: usize) -> cardespot::Result<()> {
+fn run(mode: Mode) -> cardespot::Result<()> {
     let world = Grid::paper();
     let s = Pos::new(0, 2);
     let doing = grid_step(&world, s).intervene(values! { a => Action::Up });
     let seeing = grid_step(&world, s).condition(values! { a => Action::Up });
+    let (batches, queries) = match mode {
+        Mode::Only { see, n } => {
+            for _ in 0..n {
+                if see {
+                    black_box(query(&seeing)?);
+                } else {
+                    black_box(query(&doing)?);
+                }
+            }
+            return Ok(());
+        }
+        Mode::Timed { batches, queries } => (batches, queries),
+    };
     let goal = world.goal();
     for (name, exact, dist) in [
         ("do", 0.73, query(&doing)?),
@@ -142,13 +162,8 @@ fn run(batches: usize, queries: usize) -> cardespot::Result<()> {
         }
         println!("check {name} P(goal) {p:.4} se {se:.4} exact {exact:.4}");
     }
-    let timed = |model: &dyn Fn(usize, usize) -> cardespot::Result<Vec<f64>>| {
-        // A warm-up batch of a quarter of the queries, as the Pyro script does.
-        model(1, (queries / 4).max(1))?;
-        model(batches, queries)
-    };
-    let do_ms = timed(&|b, q| time_batches(&doing, b, q))?;
-    let see_ms = timed(&|b, q| time_batches(&seeing, b, q))?;
+    let do_ms = timed(&doing, batches, queries)?;
+    let see_ms = timed(&seeing, batches, queries)?;
     for (name, ms) in [("do", do_ms), ("see", see_ms)] {
         let (median, min, max) = summary(ms);
         println!("ours {name} {median:.4} {min:.4} {max:.4}");

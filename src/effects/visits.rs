@@ -313,13 +313,17 @@ mod tests {
         }
     }
 
+    const fn graph(model: &'static str, sites: &'static [SiteInfo]) -> Graph {
+        Graph {
+            model,
+            arguments: &[],
+            sites,
+            output_parents: &[],
+        }
+    }
+
     static SITES: [SiteInfo; 4] = [site("a", 0), site("x", 1), site("b", 0), site("c", 0)];
-    static GRAPH: Graph = Graph {
-        model: "m",
-        arguments: &[],
-        sites: &SITES,
-        output_parents: &[],
-    };
+    static GRAPH: Graph = graph("m", &SITES);
     /// A site of another model, with a name the graph has too.
     static OTHER: [SiteInfo; 1] = [site("a", 0)];
 
@@ -341,12 +345,7 @@ mod tests {
         }
         sites
     };
-    static BIG_GRAPH: Graph = Graph {
-        model: "big",
-        arguments: &[],
-        sites: &BIG,
-        output_parents: &[],
-    };
+    static BIG_GRAPH: Graph = graph("big", &BIG);
 
     #[test]
     fn sites_past_the_mask_are_found_by_the_table() {
