@@ -84,9 +84,9 @@ mod scenarios;
 mod step;
 
 pub use bounds::{
-    BoundCtx, BoundSetup, ChildBound, ChildBounds, DefaultPolicyLowerBound, LazyRng, LowerBound,
-    MdpUpperBound, ModeMdpPolicy, ModelPolicy, ModelUpperBound, RandomPolicy, RolloutPolicy,
-    TrivialLowerBound, TrivialUpperBound, UpperBound, check_bound_discount,
+    BoundCtx, BoundSetup, DefaultPolicyLowerBound, LazyRng, LowerBound, MdpUpperBound,
+    ModeMdpPolicy, ModelPolicy, ModelUpperBound, RandomPolicy, RolloutPolicy, TrivialLowerBound,
+    TrivialUpperBound, UpperBound, check_bound_discount,
 };
 pub use config::{Budget, CrossedBounds, DEFAULT_MEMORY_LIMIT, DespotConfig, MAX_DEPTH};
 pub use despot::{DefaultBoundsDespot, Despot, NodeView, SearchStats};

@@ -4,6 +4,8 @@
 //! The scenarios' streams are `planner::scenarios`, the step-and-group of a node's particles
 //! `planner::step`, both shared with the rollouts of `planner::bounds`.
 
+#[cfg(test)]
+mod child_bounds_tests;
 mod inspect;
 mod search;
 mod tree;
@@ -59,8 +61,9 @@ pub struct SearchStats {
     /// policy. [`CrossedBounds::Refuse`](crate::planner::CrossedBounds::Refuse) makes the
     /// first one an error instead.
     pub bounds_crossed: usize,
-    /// Belief nodes whose lower bound came from an ancestor's rollout
-    /// ([`LowerBound::value_with_children`]) instead of a rollout of their own.
+    /// Belief nodes whose lower bound came from an ancestor's rollout (the built-in
+    /// [`DefaultPolicyLowerBound`] lists its node's descendants' bounds on the way) instead of
+    /// a rollout of their own.
     pub reused_lower_bounds: usize,
     /// Model steps the search took: its expansions, the re-stepping of the nodes it expanded
     /// (only expanded nodes keep their particles), and the rollouts of the built-in lower bound
@@ -74,7 +77,7 @@ pub struct SearchStats {
 /// The tree lives in an arena (`Vec`s of nodes, and one `Vec` of particle states and one of
 /// scenario indices that nodes slice into) reused from search to search: after warm-up a
 /// search allocates only when the tree (or the list of lower bounds its rollouts gave for
-/// nodes not yet created, `LowerBound::value_with_children`) outgrows every earlier one.
+/// nodes not yet created) outgrows every earlier one.
 ///
 /// ```
 /// use cardespot::models::tiger::Tiger;

@@ -9,7 +9,7 @@ use rand::RngExt;
 
 use crate::error::{Error, Result};
 use crate::planner::bounds::{
-    BoundCtx, BoundSetup, CHILD_LEVELS, ChildBound, LowerBound, UpperBound,
+    BoundCtx, BoundSetup, CHILD_LEVELS, ChildBound, LowerBound, SearchLink, UpperBound,
 };
 use crate::planner::config::{Budget, CrossedBounds, check_actions};
 use crate::planner::despot::tree::{BeliefId, Tree};
@@ -20,7 +20,7 @@ use crate::rng::stream;
 
 /// Where the particles of a node whose bounds are computed are.
 #[derive(Debug, Clone, Copy)]
-enum Particles {
+enum ParticleSource {
     /// In the arena (the root).
     Arena,
     /// In the expansion's scratch buffer, from this index (a new child).
@@ -115,7 +115,7 @@ where
         self.ids.extend(0..crate::cast::id32(k));
         let root = self.tree.push_root(crate::cast::id32(k));
         self.child_bounds.clear();
-        self.init_bounds(model, root, Particles::Arena, None)?;
+        self.init_bounds(model, root, ParticleSource::Arena, None)?;
 
         let mut trials = 0u64;
         let mut max_trial_depth = 0;
@@ -186,17 +186,17 @@ where
         &mut self,
         model: &P,
         v: BeliefId,
-        at: Particles,
+        at: ParticleSource,
         known: Option<ChildBound<P::Obs>>,
     ) -> Result<()> {
         let node = &self.tree[v];
         let depth = node.depth as usize;
         let (states, ids) = match at {
-            Particles::Arena => {
+            ParticleSource::Arena => {
                 let r = node.particles();
                 (&self.states[r.clone()], &self.ids[r])
             }
-            Particles::Scratch(s) => {
+            ParticleSource::Scratch(s) => {
                 let r = s..s + node.len as usize;
                 (&self.child_states[r.clone()], &self.child_ids[r])
             }
@@ -209,24 +209,34 @@ where
             discount: self.discount,
             weight: 1.0 / self.config.scenarios as f64,
             last_action,
-            seed: self.seed,
-            policy_seed: Some(self.policy_seed),
-            deadline: self.deadline,
-            streams: Some(&self.streams),
-            steps: Some(&steps),
+            search: SearchLink {
+                seed: self.seed,
+                policy_seed: Some(self.policy_seed),
+                deadline: self.deadline,
+                streams: Some(&self.streams),
+                steps: Some(&steps),
+            },
         };
         let lb = match known {
             Some(b) => {
                 self.reused += 1;
                 b.bound
             }
-            None => self.lower.value_with_children(
-                model,
-                states,
-                ids,
-                &ctx,
-                &mut self.new_child_bounds,
-            )?,
+            // The built-in rollout lists its descendants' bounds on the way; any other bound
+            // is simply evaluated.
+            None => match self.lower.children_listing() {
+                Some(listing) => listing.value_with_children(
+                    model,
+                    states,
+                    ids,
+                    &ctx,
+                    &mut self.new_child_bounds,
+                )?,
+                None => {
+                    self.new_child_bounds.clear();
+                    self.lower.value(model, states, ids, &ctx)?
+                }
+            },
         };
         if !lb.value.is_finite() {
             return Err(Error::NonFiniteBound {
@@ -329,7 +339,7 @@ where
             for (i, c) in (first_child.0..self.tree.next_belief().0).enumerate() {
                 let c = BeliefId(c);
                 let lb = known.map(|start| self.child_bounds[start + i]);
-                self.init_bounds(model, c, Particles::Scratch(offset), lb)?;
+                self.init_bounds(model, c, ParticleSource::Scratch(offset), lb)?;
                 offset += self.tree[c].len as usize;
             }
             self.tree.sum_children(q);

@@ -60,7 +60,7 @@ pub(crate) struct BeliefNode<O> {
     /// The default policy's first action.
     pub(crate) default_action: u32,
     /// Where the lower bounds of the children under `default_action` start in the search's
-    /// list of them (see `LowerBound::value_with_children`), and how many there are (0: not
+    /// list of them (see `planner::bounds::children`), and how many there are (0: not
     /// known).
     pub(crate) child_bounds: u32,
     pub(crate) n_child_bounds: u32,

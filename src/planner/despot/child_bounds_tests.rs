@@ -1,4 +1,4 @@
-//! A rollout's children: `LowerBound::value_with_children` lists, for the node's children
+//! A rollout's children: `ListsChildren::value_with_children` lists, for the node's children
 //! under its default action (and their children under theirs, to a few levels), exactly what
 //! `value` returns for them; DESPOT takes those lower bounds instead of rolling the children
 //! out again, and every tree stays what it was without them. And a search counts its model
@@ -6,22 +6,23 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use cardespot::models::rocksample::RockSample;
-use cardespot::models::tag::{LaserTag, Tag, TagState};
-use cardespot::models::tiger::Tiger;
-use cardespot::planner::{
-    BoundCtx, BoundSetup, Budget, ChildBounds, DefaultPolicyLowerBound, Despot, DespotConfig,
-    LowerBound, MdpUpperBound, ModeMdpPolicy, RandomPolicy, SearchStats, UpperBound,
+use crate::models::rocksample::RockSample;
+use crate::models::tag::{LaserTag, Tag, TagState};
+use crate::models::tiger::Tiger;
+use crate::planner::bounds::children::{ChildBound, ChildBounds, ListsChildren};
+use crate::planner::{
+    BoundCtx, BoundSetup, Budget, DefaultPolicyLowerBound, Despot, DespotConfig, LowerBound,
+    MdpUpperBound, ModeMdpPolicy, RandomPolicy, SearchStats, UpperBound,
 };
-use cardespot::pomdp::{ParticleBelief, Pomdp, ValuedAction, solve_mdp};
+use crate::pomdp::{ParticleBelief, Pomdp, ValuedAction, solve_mdp};
 
-/// A lower bound that only has `value`, counting its calls: the trait's default
-/// `value_with_children` lists no children, so a search evaluates every child itself.
+/// A lower bound that only has `value`, counting its calls: like any bound of a user's own it
+/// lists no children, so a search evaluates every child itself.
 #[derive(Debug, Clone)]
 struct ValueOnly<L>(L, usize);
 
 impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for ValueOnly<L> {
-    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> cardespot::Result<()> {
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> crate::Result<()> {
         self.0.prepare(model, setup)
     }
 
@@ -31,7 +32,7 @@ impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for ValueOnly<L> {
         states: &[P::State],
         ids: &[u32],
         ctx: &BoundCtx<'_>,
-    ) -> cardespot::Result<ValuedAction> {
+    ) -> crate::Result<ValuedAction> {
         self.1 += 1;
         self.0.value(model, states, ids, ctx)
     }
@@ -60,12 +61,12 @@ enum Lists {
     AsTheyAre,
     /// The node's children only: none of theirs.
     ChildrenOnly,
-    /// Indices and sizes scrambled (a user's bound may fill the public fields with anything).
+    /// Indices and sizes scrambled (the search checks a list, it does not trust it).
     Scrambled,
 }
 
 impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for Listing<L> {
-    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> cardespot::Result<()> {
+    fn prepare(&mut self, model: &P, setup: &BoundSetup) -> crate::Result<()> {
         self.bound.prepare(model, setup)
     }
 
@@ -75,11 +76,17 @@ impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for Listing<L> {
         states: &[P::State],
         ids: &[u32],
         ctx: &BoundCtx<'_>,
-    ) -> cardespot::Result<ValuedAction> {
+    ) -> crate::Result<ValuedAction> {
         self.calls += 1;
         self.bound.value(model, states, ids, ctx)
     }
 
+    fn children_listing(&mut self) -> Option<&mut dyn ListsChildren<P>> {
+        Some(self)
+    }
+}
+
+impl<P: Pomdp, L: LowerBound<P>> ListsChildren<P> for Listing<L> {
     fn value_with_children(
         &mut self,
         model: &P,
@@ -87,11 +94,15 @@ impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for Listing<L> {
         ids: &[u32],
         ctx: &BoundCtx<'_>,
         children: &mut ChildBounds<P::Obs>,
-    ) -> cardespot::Result<ValuedAction> {
+    ) -> crate::Result<ValuedAction> {
         self.calls += 1;
-        let v = self
-            .bound
-            .value_with_children(model, states, ids, ctx, children)?;
+        let v = match self.bound.children_listing() {
+            Some(listing) => listing.value_with_children(model, states, ids, ctx, children)?,
+            None => {
+                children.clear();
+                self.bound.value(model, states, ids, ctx)?
+            }
+        };
         if self.lists == Lists::ChildrenOnly {
             for c in &mut children.nodes {
                 c.n_children = 0;
@@ -280,7 +291,7 @@ fn check_listed(
     tag: &Tag,
     bound: &mut DefaultPolicyLowerBound<ModeMdpPolicy, TagState, u8>,
     list: &ChildBounds<u8>,
-    listed: &[cardespot::planner::ChildBound<u8>],
+    listed: &[ChildBound<u8>],
     states: &[TagState],
     ids: &[u32],
     action: usize,
@@ -389,8 +400,8 @@ impl Pomdp for CountedTiger {
         &self,
         s: &Self::State,
         a: usize,
-        rng: &mut cardespot::rng::SiteRng,
-    ) -> cardespot::Result<cardespot::pomdp::Step<Self::State, Self::Obs>> {
+        rng: &mut crate::rng::SiteRng,
+    ) -> crate::Result<crate::pomdp::Step<Self::State, Self::Obs>> {
         self.steps.fetch_add(1, Ordering::Relaxed);
         self.tiger.step(s, a, rng)
     }
@@ -430,7 +441,7 @@ fn a_search_counts_every_model_step_it_takes() {
             budget: Budget::Trials(trials),
             ..DespotConfig::default()
         };
-        let upper = cardespot::planner::TrivialUpperBound;
+        let upper = crate::planner::TrivialUpperBound;
         let lower = DefaultPolicyLowerBound::new(RandomPolicy);
         let mut reusing = Despot::new(cfg, lower.clone(), upper).unwrap();
         let mut plain = Despot::new(cfg, ValueOnly(lower, 0), upper).unwrap();
