@@ -22,7 +22,8 @@
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::pomdp::model::{FinitePomdp, Pomdp, Transition, check_action};
+use crate::pomdp::finite::{FinitePomdp, Transition};
+use crate::pomdp::model::{Pomdp, check_action};
 use crate::rng::SiteRng;
 
 /// A belief as weighted particles; the weights are normalised to sum to 1.

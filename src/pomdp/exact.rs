@@ -13,9 +13,9 @@ use std::collections::HashMap;
 
 use crate::error::{Error, Result};
 use crate::pomdp::belief::{BeliefUpdater, ExactUpdater, ParticleBelief};
-use crate::pomdp::model::{ExplicitPomdp, FinitePomdp, JointOutcome, Transition};
+use crate::pomdp::episode::PlannerSeeds;
+use crate::pomdp::finite::{ExplicitPomdp, FinitePomdp, JointOutcome, Transition};
 use crate::pomdp::planning::Planner;
-use crate::pomdp::sim::PlannerSeeds;
 use crate::rng::stream;
 
 /// One outcome: the next state's index (`None` if terminal), its probability, its reward.

@@ -1,7 +1,7 @@
 //! Exact value iteration on the fully observable MDP of a [`FinitePomdp`].
 
 use crate::error::{Error, Result};
-use crate::pomdp::model::{FinitePomdp, Transition};
+use crate::pomdp::finite::{FinitePomdp, Transition};
 
 /// The optimal values and actions of the underlying MDP.
 #[derive(Debug, Clone, PartialEq)]
