@@ -89,7 +89,8 @@ pub trait Pomdp: Sync {
     ///
     /// The default weighs by whether the simulated observation equals `obs` (an unbiased
     /// estimate of P(obs | s, a), exact for noise-free observations, wasteful for noisy ones):
-    /// models that know their observation likelihood override it (a [`FinitePomdp`](crate::pomdp::FinitePomdp) with
+    /// models that know their observation likelihood override it (a
+    /// [`FinitePomdp`](crate::pomdp::FinitePomdp) with
     /// [`weigh_by_obs_prob`](crate::pomdp::weigh_by_obs_prob)).
     ///
     /// # Errors
