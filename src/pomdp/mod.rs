@@ -12,6 +12,7 @@
 //! | `episode` | [`run_episode`]: a world and a planner's model, which may differ; [`PlannerSeeds`] |
 //! | `evaluation` | [`evaluate`], [`evaluate_in`], [`evaluate_seeds`] (parallel, thread-count independent), [`Evaluation`] |
 //! | `stats` | [`Histogram`], [`PairedDifference`] |
+//! | `table` | [`TablePomdp`]: a POMDP given by its tables (states, a row of joint outcomes per state and action), built row by row or from any explicit model |
 //!
 //! The trait is planner-neutral: DESPOT uses the determinised [`Pomdp::step`] with a
 //! per-(scenario, depth) stream, POMCP calls the same `step` with a fresh stream per
@@ -26,6 +27,7 @@ mod mdp;
 pub(crate) mod model;
 mod planning;
 mod stats;
+mod table;
 
 pub use belief::{BeliefUpdater, ExactUpdater, ParticleBelief, ParticleFilter};
 pub use episode::{EpisodeResult, PlannerSeeds, SimConfig, Termination, run_episode};
@@ -37,3 +39,4 @@ pub use model::{
 };
 pub use planning::{PlanInfo, Planner};
 pub use stats::{Histogram, PairedDifference};
+pub use table::{TableBuilder, TablePomdp};
