@@ -55,10 +55,7 @@ pub fn observe<R: Real, H: Handler<R>, D: Distribution<R>>(
 
 #[inline(always)]
 fn finish<R: Real, D: Distribution<R>>(msg: &mut Msg<'_, D, R>) -> Result<D::Value> {
-    if let Some(v) = msg.intervention.take() {
-        return Ok(v);
-    }
-    match msg.value.take() {
+    match msg.take_received() {
         Some(v) => Ok(v),
         None => Err(no_value(msg.addr)),
     }
@@ -68,7 +65,7 @@ fn finish<R: Real, D: Distribution<R>>(msg: &mut Msg<'_, D, R>) -> Result<D::Val
 #[inline(never)]
 fn no_value(addr: Addr) -> Error {
     Error::InvalidQuery(format!(
-        "no handler gave site `{addr}` a value (a custom base handler must set `msg.value`)"
+        "no handler gave site `{addr}` a value (a custom base handler must give it one with `msg.set_value`)"
     ))
 }
 

@@ -2,7 +2,7 @@
 //! or importance sampling, sampled steps under every semantics, the exact oracles, and the
 //! planners' choices.
 
-use cardespot::causal::{CausalStep, Inference, ReflexState, TableEntry};
+use cardespot::causal::{CausalStep, Inference, ReflexState};
 use cardespot::models::gridworld::learning::true_params;
 use cardespot::models::gridworld::{
     Action, Grid, LearnedDynamics, Pos, grid_problem, grid_step, learned_step,
@@ -10,6 +10,7 @@ use cardespot::models::gridworld::{
 use cardespot::planner::{
     Budget, DefaultPolicyLowerBound, Despot, DespotConfig, MdpUpperBound, RandomPolicy,
 };
+use cardespot::pomdp::JointOutcome;
 use cardespot::pomdp::{FinitePomdp, Pomdp, exact};
 use cardespot::rng::stream;
 
@@ -19,7 +20,7 @@ use cardespot::rng::stream;
 mod report;
 use report::greedy_policy;
 
-fn prob_of(entries: &[TableEntry<Pos, Pos>], next: Pos) -> f64 {
+fn prob_of(entries: &[JointOutcome<Pos, Pos>], next: Pos) -> f64 {
     entries
         .iter()
         .filter(|t| t.next == next)
@@ -91,8 +92,8 @@ fn importance_tabulation_agrees_with_enumeration() {
 
 fn check_close(
     world: &Grid,
-    exact: impl Fn(&Pos, Action) -> Vec<TableEntry<Pos, Pos>>,
-    sampled: impl Fn(&Pos, Action) -> Vec<TableEntry<Pos, Pos>>,
+    exact: impl Fn(&Pos, Action) -> Vec<JointOutcome<Pos, Pos>>,
+    sampled: impl Fn(&Pos, Action) -> Vec<JointOutcome<Pos, Pos>>,
 ) {
     for c in world.cells() {
         for a in Action::ALL {

@@ -180,7 +180,7 @@ fn a_back_door_into_the_observation_is_reported() {
         .discount(0.9);
     let car = p.interventional().tabulate([false]).unwrap();
     let oar = p.observational().tabulate([false]).unwrap();
-    let pz = |rows: Vec<cardespot::causal::TableEntry<bool, bool>>| {
+    let pz = |rows: Vec<cardespot::pomdp::JointOutcome<bool, bool>>| {
         rows.iter().filter(|t| t.obs).map(|t| t.prob).sum::<f64>()
     };
     let zc = pz(car.transition(&false, Act::Go).unwrap());

@@ -88,9 +88,14 @@ fn particle_filters_on_sampled_models_agree_with_exact_beliefs() {
     let p = ward_problem(&w);
     let n = 40_000;
     let treat = Care::Treat as usize;
+    let initial = p
+        .interventional()
+        .tabulate(Ward::states())
+        .unwrap()
+        .initial_belief();
     for observational in [false, true] {
         let exact_p = {
-            let mut b = ParticleBelief::from_weighted(p.initial().to_vec()).unwrap();
+            let mut b = ParticleBelief::from_weighted(initial.clone()).unwrap();
             let mut rng = stream(0, 0, 0);
             if observational {
                 let m = p.observational().tabulate(Ward::states()).unwrap();
@@ -107,7 +112,7 @@ fn particle_filters_on_sampled_models_agree_with_exact_beliefs() {
         };
         // n particles drawn from the initial belief.
         let start: Vec<(Patient, f64)> = (0..n)
-            .map(|i| (p.initial()[usize::from(i % 3 == 0)].0, 1.0))
+            .map(|i| (initial[usize::from(i % 3 == 0)].0, 1.0))
             .collect();
         let mut b = ParticleBelief::from_weighted(start).unwrap();
         let mut pf = ParticleFilter::new(n);

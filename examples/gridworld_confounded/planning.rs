@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use cardespot::causal::{CausalStep, Counterfactual, Inference, Kind, ReflexState, TabulatedPomdp};
+use cardespot::causal::{CausalStep, Counterfactual, Inference, ReflexState, TabulatedPomdp};
 use cardespot::learn::Params;
 use cardespot::models::gridworld::{
     Action, Grid, LearnedDynamics, Pos, grid_problem, grid_step, learned_step,
@@ -174,12 +174,7 @@ pub(crate) fn plan(world: &Grid, args: &Args, learned: &Params, truth: &Params) 
         world_do.discount(),
         world_do.confounders()
     );
-    let runs = |k: Kind| match args.semantics {
-        Which::All => true,
-        Which::Interventional => k == Kind::Interventional,
-        Which::Observational => k == Kind::Observational,
-        Which::Counterfactual => k == Kind::Counterfactual,
-    };
+    let runs = |k: Which| args.semantics == Which::All || args.semantics == k;
     let mut rows = Vec::new();
     let mut queries = 0;
     // A planner's model: a semantics of a causal problem, tabulated over the grid's cells.
@@ -197,7 +192,7 @@ pub(crate) fn plan(world: &Grid, args: &Args, learned: &Params, truth: &Params) 
             m
         }};
     }
-    if runs(Kind::Observational) {
+    if runs(Which::Observational) {
         planner_row!(&world_do, tab!(lp.observational())?, "OAR-DESPOT, learned");
         let m = tab!(gt.observational())?;
         println!(
@@ -207,7 +202,7 @@ pub(crate) fn plan(world: &Grid, args: &Args, learned: &Params, truth: &Params) 
         );
         planner_row!(&world_do, m, "OAR-DESPOT, ground truth");
     }
-    if runs(Kind::Interventional) {
+    if runs(Which::Interventional) {
         planner_row!(&world_do, tab!(lp.interventional())?, "CAR-DESPOT, learned");
         planner_row!(
             &world_do,
@@ -216,7 +211,7 @@ pub(crate) fn plan(world: &Grid, args: &Args, learned: &Params, truth: &Params) 
         );
     }
     let mut v_star_cf = None;
-    if runs(Kind::Counterfactual) {
+    if runs(Which::Counterfactual) {
         // The counterfactual world: the robot feels its reflex before it acts.
         let world_cf = gt.counterfactual().tabulate(world.cells())?;
         v_star_cf =

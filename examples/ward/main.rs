@@ -165,7 +165,7 @@ fn main() -> Result<()> {
         },
         Care::Treat,
     )?;
-    let recovered = |t: &[cardespot::causal::TableEntry<Patient, Reading>]| -> f64 {
+    let recovered = |t: &[cardespot::pomdp::JointOutcome<Patient, Reading>]| -> f64 {
         t.iter()
             .filter(|e| e.next.condition == Condition::Recovered)
             .map(|e| e.prob)

@@ -6,7 +6,7 @@
 //! [`CausalProblem`], then builds a planner's model by choosing the semantics and how
 //! transitions are computed:
 //!
-//! | | [`tabulate`](Semantic::tabulate) (a finite list of states) | [`sampled`](Semantic::sampled) (any states) |
+//! | | [`tabulate`](PomdpBuilder::tabulate) (a finite list of states) | [`sampled`](PomdpBuilder::sampled) (any states) |
 //! |---|---|---|
 //! | [`Interventional`] | P(S′, Z \| S, do(A)) by enumeration or importance sampling | one run under `do(A = a)` per step |
 //! | [`Observational`] | P(S′, Z \| S, A = a), conditioning on the action | rejection sampling of runs with A = a |
@@ -43,6 +43,19 @@
 //! the action, or not at all within the step) is blocked by conditioning on the state: then
 //! [`confounders`](TabulatedPomdp::confounders) is empty and OAR and CAR coincide.
 //!
+//! # Rooms
+//!
+//! | file | idea |
+//! |---|---|
+//! | `problem`, `parts` | [`CausalProblem`], the builder: the step, its action, observation, reward, terminal rule, start, γ and hooks, given once |
+//! | `step` | [`CausalStep`], the problem as the bridge reads it, and [`PomdpBuilder`], the problem with its semantics chosen |
+//! | `sites` | the problem validated and its sites resolved against the step's static graph |
+//! | `semantics` | [`Interventional`], [`Observational`], [`Counterfactual`]: the run each predicts an action with, and each one's planner state and observation |
+//! | `run` | one run of the step under the bridge's handler, twin worlds included |
+//! | `core` | the resolved problem both back-ends hold |
+//! | `tabulated` | [`TabulatedPomdp`]: the SCM → table compiler and its one `Pomdp` impl |
+//! | `sampled` | [`SampledPomdp`]: every step sampled from the SCM, one `Pomdp` impl |
+//!
 //! ```
 //! use cardespot::causal::{CausalProblem, CausalStep};
 //! use cardespot::models::gridworld::{Action, Grid, Pos, grid_problem, grid_step};
@@ -53,7 +66,7 @@
 //! let oar = problem.observational().tabulate(world.cells())?;
 //! // The SCM's graph shows the back-door path through the orientation error.
 //! assert_eq!(car.confounders(), &["u"]);
-//! let goal = |m: &[cardespot::causal::TableEntry<Pos, Pos>]| {
+//! let goal = |m: &[cardespot::pomdp::JointOutcome<Pos, Pos>]| {
 //!     m.iter().find(|t| t.next == world.goal()).map_or(0.0, |t| t.prob)
 //! };
 //! let p_do = goal(&car.transition(&Pos::new(0, 2), Action::Up)?);
@@ -62,89 +75,20 @@
 //! # Ok::<(), cardespot::Error>(())
 //! ```
 
+mod core;
+mod parts;
 mod problem;
 mod run;
 mod sampled;
 mod semantics;
+mod sites;
+mod step;
 mod tabulated;
 
-pub use problem::{
-    CausalProblem, CausalStep, NeverTerminal, NoObservation, NoReward, NoRollout, NoUpperBound,
-    Observation, ObservationSite, ObservationValue, ObserveWith, Reward, RewardSite, RewardWith,
-    RolloutHook, RolloutWith, Sites, Terminal, TerminalWith, UpperBoundHook, UpperBoundWith,
-};
+pub use problem::CausalProblem;
 pub use sampled::{DEFAULT_MAX_TRIES, SampledPomdp};
 pub use semantics::{
-    Counterfactual, Interventional, Kind, Markov, Observational, ReflexObs, ReflexState, Semantics,
+    Counterfactual, Interventional, Observational, ReflexObs, ReflexState, Semantics,
 };
-pub use tabulated::{Inference, NeverTaken, TableEntry, Tabular, TabulatedPomdp};
-
-use crate::error::Result;
-
-/// A causal problem with its semantics chosen ([`CausalStep::interventional`],
-/// [`CausalStep::observational`], [`CausalStep::counterfactual`]): build the planner's model
-/// from it.
-#[derive(Debug)]
-pub struct Semantic<'p, P, Sem> {
-    problem: &'p P,
-    _sem: std::marker::PhantomData<Sem>,
-}
-
-impl<'p, P, Sem> Semantic<'p, P, Sem> {
-    pub(crate) fn new(problem: &'p P) -> Self {
-        Semantic {
-            problem,
-            _sem: std::marker::PhantomData,
-        }
-    }
-}
-
-impl<P: CausalStep, Sem: Semantics> Semantic<'_, P, Sem> {
-    /// Tabulates every transition from `states` (every non-terminal state a step can reach,
-    /// and the start states) by exact enumeration.
-    ///
-    /// # Errors
-    /// The problem's validation errors ([`CausalStep::resolve`]); [`Error::InvalidQuery`] when
-    /// a step reaches a non-terminal state outside `states`; [`Error::InvalidConfig`] for an
-    /// empty list, a start state outside it, or rewards outside a given range; inference errors
-    /// (a site without finite support, a wrong value type, a site never visited).
-    ///
-    /// [`Error::InvalidQuery`]: crate::Error::InvalidQuery
-    /// [`Error::InvalidConfig`]: crate::Error::InvalidConfig
-    pub fn tabulate(
-        &self,
-        states: impl IntoIterator<Item = P::State>,
-    ) -> Result<TabulatedPomdp<P, Sem>>
-    where
-        P: Tabular,
-    {
-        TabulatedPomdp::build(self.problem, states, Inference::Exact)
-    }
-
-    /// [`tabulate`](Self::tabulate) with a choice of inference (importance sampling for
-    /// steps that cannot be enumerated).
-    ///
-    /// # Errors
-    /// As [`tabulate`](Self::tabulate).
-    pub fn tabulate_with(
-        &self,
-        states: impl IntoIterator<Item = P::State>,
-        inference: Inference,
-    ) -> Result<TabulatedPomdp<P, Sem>>
-    where
-        P: Tabular,
-    {
-        TabulatedPomdp::build(self.problem, states, inference)
-    }
-
-    /// A model that samples every step from the SCM (no list of states; see
-    /// [`SampledPomdp`]). A reward range is required.
-    ///
-    /// # Errors
-    /// The problem's validation errors; [`Error::InvalidConfig`](crate::Error::InvalidConfig)
-    /// without a reward range or when the step uses its own observation; the errors of a
-    /// probe run of every action from the first start state.
-    pub fn sampled(&self) -> Result<SampledPomdp<P, Sem>> {
-        SampledPomdp::build(self.problem)
-    }
-}
+pub use step::{CausalStep, PomdpBuilder};
+pub use tabulated::{Inference, NeverTaken, TabulatedPomdp};

@@ -1,36 +1,51 @@
-//! One run of the step SCM under the bridge: the action site set, conditioned on or left to
-//! the reflex; the observation and reward sites captured (or, for a particle filter's weight,
-//! the likelihood of a given observation scored); the twin-world run of counterfactual
-//! semantics.
+//! One run of the step SCM under the bridge: the action site set (`do`), conditioned on, or left
+//! to the reflex; the observation and reward sites captured (or, for a particle filter's
+//! weight, the likelihood of a given observation scored); and the twin-world run of
+//! counterfactual semantics, built by the effect system's one twin-world builder.
 //!
-//! Two handlers share the bridge's part ([`Captured`]): [`StepHandler`] passes each site on
-//! to an inference runner (tabulation by enumeration or importance sampling), [`StepSampler`]
-//! is itself the base runner of a sampled step, so that a step runs the model through one
-//! statically dispatched handler.
+//! The bridge's part of a run is one handler, [`StepHandler`], in front of whatever runs the
+//! model: an inference runner (tabulation by enumeration or importance sampling) or the
+//! effect system's [`Sampler`](crate::effects::Sampler) (a sampled step). It sets the action
+//! the way every handler sets a site, through [`Msg::set_value`] (conditioned) and
+//! [`Msg::intervene`] (`do`).
 
 use std::any::Any;
 
-use smallvec::SmallVec;
-
-use crate::causal::problem::{CausalStep, Sites};
+use crate::causal::sites::Sites;
+use crate::causal::step::Spec;
 use crate::dist::Distribution;
-use crate::effects::DEFAULT_MAX_SITES;
-use crate::effects::base::{SiteCount, score_given};
+use crate::effects::twin::{World, run_twin};
 use crate::effects::{
-    Addr, BlockHandler, Graph, Handler, Hide, Model, ModelInfo, Msg, SiteInfo, ValueSource,
+    Addr, Graph, Handler, Model, ModelInfo, Msg, SiteInfo, ValueSource, VisitLog,
 };
 use crate::error::{Error, Result};
-use crate::infer::counterfactual::{Abduct, Predict};
-use crate::value::{SiteValue, Value};
+use crate::value::SiteValue;
 
-/// What the bridge does at the action site.
-#[derive(Clone, Copy, Debug)]
-pub(crate) enum ActionMode<A> {
+/// Which run of the step SCM a query is: how it treats the action site.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Query<A> {
     /// `do(A = a)`: the model receives `a`; the site adds nothing to the weight.
     Set(A),
     /// `A = a` observed: the site's probability of `a` enters the weight.
     Condition(A),
     /// The reflex: the site draws (or is enumerated) as the SCM says; its value is captured.
+    Free,
+    /// The twin worlds of a counterfactual: the factual world with the reflex observed to be
+    /// `felt` (its evidence enters the weight), the counterfactual world with `do(A = done)`
+    /// and the factual values of the sites the action cannot affect.
+    Twin {
+        /// The reflex the agent felt.
+        felt: A,
+        /// The action it took.
+        done: A,
+    },
+}
+
+/// What the bridge does at the action site in one world.
+#[derive(Clone, Copy, Debug)]
+enum ActionMode<A> {
+    Set(A),
+    Condition(A),
     Free,
 }
 
@@ -41,6 +56,23 @@ impl<A: Copy> ActionMode<A> {
             ActionMode::Free => None,
         }
     }
+}
+
+/// The outcome of one run of the step.
+#[derive(Clone, Debug)]
+pub(crate) struct RunOutcome<S, Z, A> {
+    pub(crate) next: S,
+    /// The observation (`None` when it was given, to be weighed).
+    pub(crate) obs: Option<Z>,
+    pub(crate) reward: f64,
+    pub(crate) terminal: bool,
+    /// The action site's value when it was left to the reflex.
+    pub(crate) reflex: Option<A>,
+    /// log P(A = a | its parents) when the action was conditioned on (in a twin-world run,
+    /// that of the felt reflex in the factual world).
+    pub(crate) ll_action: f64,
+    /// log P(Z = z | its parents) when the observation was given.
+    pub(crate) ll_obs: f64,
 }
 
 /// A value of type `T` as a value of type `V`, when they are the same type (the check is a
@@ -85,12 +117,13 @@ enum Role {
     Action,
     Observation,
     Reward,
-    Other,
+    /// A site the bridge passes on untouched.
+    Passed,
 }
 
-/// What a run of the step tells the bridge: how the action is handled, and the values the
+/// What one world's run tells the bridge: how the action is handled, and the values the
 /// action, observation and reward sites took.
-pub(crate) struct Captured<'a, A, Z> {
+struct StepCapture<'a, A, Z> {
     sites: &'a Sites,
     /// The sites' addresses, copied out of `sites` for the per-site comparisons.
     action_site: *const SiteInfo,
@@ -108,14 +141,14 @@ pub(crate) struct Captured<'a, A, Z> {
     ll_obs: f64,
 }
 
-impl<'a, A, Z> Captured<'a, A, Z>
+impl<'a, A, Z> StepCapture<'a, A, Z>
 where
     A: SiteValue + Copy,
     Z: Copy + 'static,
 {
     #[inline(always)]
     fn new(sites: &'a Sites, mode: ActionMode<A>, obs_given: Option<Z>) -> Self {
-        Captured {
+        StepCapture {
             sites,
             action_site: sites.action,
             obs_site: sites
@@ -148,7 +181,7 @@ where
         } else if site == self.reward_site {
             Role::Reward
         } else {
-            Role::Other
+            Role::Passed
         }
     }
 
@@ -164,7 +197,7 @@ where
             Role::Action => &mut self.action_seen,
             Role::Observation => &mut self.obs_seen,
             Role::Reward => &mut self.reward_seen,
-            Role::Other => return Ok(()),
+            Role::Passed => return Ok(()),
         };
         if *seen {
             return Err(duplicate(msg.addr));
@@ -184,8 +217,7 @@ where
             if let ActionMode::Condition(_) = self.mode {
                 msg.set_value(v, ValueSource::Evidence);
             } else {
-                // `do`: set, whatever a handler outside (the counterfactual's prediction) set.
-                msg.intervention = Some(v);
+                msg.intervene(v);
             }
         }
         Ok(())
@@ -195,7 +227,7 @@ where
     #[inline(always)]
     fn after<D: Distribution<f64>>(&mut self, msg: &Msg<'_, D, f64>, role: Role) -> Result<()> {
         match role {
-            Role::Other => Ok(()),
+            Role::Passed => Ok(()),
             Role::Action => match self.mode {
                 ActionMode::Condition(_) => {
                     self.ll_action = msg.log_prob;
@@ -301,13 +333,14 @@ where
     }
 }
 
-/// The bridge's handler in front of an inference runner (tabulation).
-pub(crate) struct StepHandler<'a, A, Z, H> {
-    cap: Captured<'a, A, Z>,
+/// The bridge's handler: its part of a run in front of `next` (an inference runner or the
+/// sampler).
+struct StepHandler<'c, 'a, A, Z, H> {
+    cap: &'c mut StepCapture<'a, A, Z>,
     next: H,
 }
 
-impl<A, Z, H> Handler<f64> for StepHandler<'_, A, Z, H>
+impl<A, Z, H> Handler<f64> for StepHandler<'_, '_, A, Z, H>
 where
     A: SiteValue + Copy,
     Z: Copy + 'static,
@@ -316,7 +349,7 @@ where
     #[inline(always)]
     fn sample<D: Distribution<f64>>(&mut self, msg: &mut Msg<'_, D, f64>) -> Result<()> {
         let role = self.cap.role(msg.addr.site);
-        if role == Role::Other {
+        if role == Role::Passed {
             return self.next.sample(msg);
         }
         self.cap.before(msg, role)?;
@@ -325,293 +358,152 @@ where
     }
 }
 
-/// The sampled bridge's base runner: the bridge's part and a sampler in one handler.
-///
-/// Evidence — the conditioned action and the model's own `observe!` sites — is scored into
-/// `ll`; an evidence value of probability zero ends the run, pruned
-/// ([`Error::is_pruned`](crate::Error::is_pruned)). A site a handler outside intervened on (the
-/// counterfactual's prediction, or `do` on the action) is not drawn.
-pub(crate) struct StepSampler<'a, A, Z, G> {
-    cap: Captured<'a, A, Z>,
-    rng: G,
-    /// Σ log-prob of the evidence of this run.
-    ll: f64,
-    /// Sites visited in this run (capped as in every base runner).
-    visited: SiteCount,
+/// One world of a twin-world run: the step's model with the bridge's handler in front.
+struct StepWorld<'m, 'c, 'a, M, A, Z> {
+    model: &'m M,
+    cap: &'c mut StepCapture<'a, A, Z>,
 }
 
-impl<A, Z, G> Handler<f64> for StepSampler<'_, A, Z, G>
+impl<M, A, Z> World<f64> for StepWorld<'_, '_, '_, M, A, Z>
 where
+    M: Model<f64>,
     A: SiteValue + Copy,
     Z: Copy + 'static,
-    G: rand::Rng,
 {
+    type Output = M::Output;
+
     #[inline(always)]
-    fn sample<D: Distribution<f64>>(&mut self, msg: &mut Msg<'_, D, f64>) -> Result<()> {
-        let role = self.cap.role(msg.addr.site);
-        if role == Role::Other {
-            return self.draw(msg);
-        }
-        self.cap.before(msg, role)?;
-        self.draw(msg)?;
-        self.cap.after(msg, role)
+    fn run<H: Handler<f64>>(&mut self, log: VisitLog<'_>, next: H) -> Result<M::Output> {
+        let mut h = StepHandler {
+            cap: &mut *self.cap,
+            next,
+        };
+        let out = self.model.run_in(log, &mut h)?;
+        // Every site the bridge needs, in each world, before the next world runs.
+        self.cap.check_visits()?;
+        Ok(out)
     }
 }
 
-impl<A, Z, G: rand::Rng> StepSampler<'_, A, Z, G> {
-    /// Scores evidence, or draws a value unless one is set.
-    #[inline(always)]
-    fn draw<D: Distribution<f64>>(&mut self, msg: &mut Msg<'_, D, f64>) -> Result<()> {
-        self.visited.visit(&msg.addr)?;
-        if msg.is_observed() && msg.value.is_some() {
-            // The base runners' scoring: zero probability prunes, +∞ or NaN is an error.
-            let mut zero_site = None;
-            self.ll += score_given(msg, &mut zero_site)?;
-        } else if msg.value.is_none() && msg.intervention.is_none() {
-            msg.set_value(msg.dist.sample(&mut self.rng), ValueSource::PriorDraw);
-        }
-        Ok(())
-    }
-}
+/// A run's outcome for problem `P`.
+type Outcome<P> = RunOutcome<<P as Spec>::State, <P as Spec>::Obs, <P as Spec>::Action>;
 
-/// The result of one run of the step.
-#[derive(Clone, Debug)]
-pub(crate) struct Ran<S, Z, A> {
-    pub(crate) next: S,
-    /// The observation (`None` when it was given, to be weighed).
-    pub(crate) obs: Option<Z>,
-    pub(crate) reward: f64,
-    pub(crate) terminal: bool,
-    /// The action site's value when it was left to the reflex.
-    pub(crate) reflex: Option<A>,
-    /// log P(A = a | its parents) when the action was conditioned on.
-    pub(crate) ll_action: f64,
-    /// log P(Z = z | its parents) when the observation was given.
-    pub(crate) ll_obs: f64,
-}
-
-type RanOf<P> = Ran<<P as CausalStep>::State, <P as CausalStep>::Obs, <P as CausalStep>::Action>;
-
+/// The outcome of a run to `next` whose bridge sites `cap` captured.
 #[inline(always)]
-fn finish<P: CausalStep>(
+fn finish<P: Spec>(
     problem: &P,
     s: &P::State,
     next: P::State,
-    h: &Captured<'_, P::Action, P::Obs>,
-) -> Result<RanOf<P>> {
-    h.check_visits()?;
-    let Some(a) = h.mode.given().or(h.reflex) else {
+    cap: &StepCapture<'_, P::Action, P::Obs>,
+) -> Result<Outcome<P>> {
+    cap.check_visits()?;
+    let Some(a) = cap.mode.given().or(cap.reflex) else {
         return Err(Error::InvalidQuery(format!(
             "the action site `{}` produced no value",
-            h.sites.action.name
+            cap.sites.action.name
         )));
     };
-    let reward = problem.reward(s, a, &next, h.reward).ok_or_else(|| {
+    let reward = problem.reward(s, a, &next, cap.reward).ok_or_else(|| {
         Error::InvalidQuery("the reward site produced no value in this run".into())
     })?;
     let terminal = problem.is_terminal(&next);
-    let obs = if h.obs_given.is_some() {
+    let obs = if cap.obs_given.is_some() {
         None
     } else {
-        Some(problem.observation(s, a, &next, h.obs).ok_or_else(|| {
+        Some(problem.observation(s, a, &next, cap.obs).ok_or_else(|| {
             Error::InvalidQuery("the observation site produced no value in this run".into())
         })?)
     };
-    Ok(Ran {
+    Ok(RunOutcome {
         next,
         obs,
         reward,
         terminal,
-        reflex: h.reflex,
-        ll_action: h.ll_action,
-        ll_obs: h.ll_obs,
+        reflex: cap.reflex,
+        ll_action: cap.ll_action,
+        ll_obs: cap.ll_obs,
     })
 }
 
-/// Runs the step from `s` once through `handler` (an inference runner).
+/// Runs query `q` of the step from `s` once through `handler`, scoring `obs_given` (if any)
+/// at the observation site instead of capturing the observation. A twin-world query runs
+/// both worlds through `handler` (the factual one hidden from its records).
 #[inline(always)]
-pub(crate) fn run_step<P: CausalStep, H: Handler<f64>>(
+pub(crate) fn run_query<P: Spec, H: Handler<f64>>(
     problem: &P,
     sites: &Sites,
     s: &P::State,
-    mode: ActionMode<P::Action>,
+    q: Query<P::Action>,
+    obs_given: Option<P::Obs>,
     handler: &mut H,
-) -> Result<RanOf<P>> {
+) -> Result<Outcome<P>> {
     let model = problem.model(s);
-    let mut h = StepHandler {
-        cap: Captured::new(sites, mode, None),
+    let mode = match q {
+        Query::Set(a) => ActionMode::Set(a),
+        Query::Condition(a) => ActionMode::Condition(a),
+        Query::Free => ActionMode::Free,
+        Query::Twin { felt, done } => {
+            let mut factual_cap =
+                StepCapture::<P::Action, P::Obs>::new(sites, ActionMode::Condition(felt), None);
+            let mut cap = StepCapture::new(sites, ActionMode::Set(done), obs_given);
+            let next = run_twin(
+                &sites.exogenous,
+                VisitLog::none(),
+                handler,
+                &mut StepWorld {
+                    model: &model,
+                    cap: &mut factual_cap,
+                },
+                &mut StepWorld {
+                    model: &model,
+                    cap: &mut cap,
+                },
+            )?;
+            let mut out = finish(problem, s, next, &cap)?;
+            out.ll_action = factual_cap.ll_action;
+            return Ok(out);
+        }
+    };
+    let mut cap = StepCapture::new(sites, mode, obs_given);
+    let next = model.run(&mut StepHandler {
+        cap: &mut cap,
         next: handler,
-    };
-    let next = model.run(&mut h)?;
-    finish(problem, s, next, &h.cap)
-}
-
-/// The twin-world run of counterfactual semantics from `s`, through `handler` (an inference
-/// runner): the factual world with the reflex observed to be `intent` (abduction; its
-/// evidence enters the weight), then the counterfactual world with `do(A = action)` and the
-/// factual exogenous values (action and prediction). The outcome is the counterfactual
-/// world's.
-pub(crate) fn run_twin<P: CausalStep, H: Handler<f64>>(
-    problem: &P,
-    sites: &Sites,
-    s: &P::State,
-    intent: P::Action,
-    action: P::Action,
-    handler: &mut H,
-) -> Result<RanOf<P>> {
-    let model = problem.model(s);
-    let mut values: SmallVec<[(Addr, Value); 8]> = SmallVec::new();
-    {
-        // The factual world: scored, but hidden from the handlers outside.
-        let hide = Hide::All;
-        let block = BlockHandler::new(&hide, &mut *handler);
-        let abduct = Abduct {
-            exogenous: &sites.exogenous,
-            values: &mut values,
-            next: block,
-        };
-        let mut h = StepHandler {
-            cap: Captured::<P::Action, P::Obs>::new(sites, ActionMode::Condition(intent), None),
-            next: abduct,
-        };
-        model.run(&mut h)?;
-        h.cap.check_visits()?;
-    }
-    let predict = Predict {
-        values: &values,
-        next: &mut *handler,
-    };
-    let mut h = StepHandler {
-        cap: Captured::new(sites, ActionMode::Set(action), None),
-        next: predict,
-    };
-    let next = model.run(&mut h)?;
-    finish(problem, s, next, &h.cap)
-}
-
-/// Samples the step from `s` once with `rng`: the outcome and the log-probability of its
-/// evidence (the conditioned action, `observe!` sites).
-#[inline(always)]
-pub(crate) fn sample_step<P: CausalStep, G: rand::Rng>(
-    problem: &P,
-    sites: &Sites,
-    s: &P::State,
-    mode: ActionMode<P::Action>,
-    obs_given: Option<P::Obs>,
-    rng: G,
-) -> Result<(RanOf<P>, f64)> {
-    let model = problem.model(s);
-    let mut h = StepSampler {
-        cap: Captured::new(sites, mode, obs_given),
-        rng,
-        ll: 0.0,
-        visited: SiteCount::new(DEFAULT_MAX_SITES),
-    };
-    let next = model.run(&mut h)?;
-    h.visited.check()?;
-    Ok((finish(problem, s, next, &h.cap)?, h.ll))
-}
-
-/// The twin-world run of [`run_twin`], sampled with `rng`: the counterfactual world's outcome
-/// (its `ll_action` the log-probability of the felt reflex in the factual world), and the
-/// log-probability of the evidence of both worlds.
-pub(crate) fn sample_twin<P: CausalStep, G: rand::Rng>(
-    problem: &P,
-    sites: &Sites,
-    s: &P::State,
-    intent: P::Action,
-    action: P::Action,
-    obs_given: Option<P::Obs>,
-    mut rng: G,
-) -> Result<(RanOf<P>, f64)> {
-    let model = problem.model(s);
-    let mut values: SmallVec<[(Addr, Value); 8]> = SmallVec::new();
-    let (ll_intent, ll_factual) = {
-        let mut base = StepSampler {
-            cap: Captured::<P::Action, P::Obs>::new(sites, ActionMode::Condition(intent), None),
-            rng: &mut rng,
-            ll: 0.0,
-            visited: SiteCount::new(DEFAULT_MAX_SITES),
-        };
-        let mut abduct = Abduct {
-            exogenous: &sites.exogenous,
-            values: &mut values,
-            next: &mut base,
-        };
-        model.run(&mut abduct)?;
-        base.visited.check()?;
-        base.cap.check_visits()?;
-        (base.cap.ll_action, base.ll)
-    };
-    let mut base = StepSampler {
-        cap: Captured::new(sites, ActionMode::Set(action), obs_given),
-        rng: &mut rng,
-        ll: 0.0,
-        visited: SiteCount::new(DEFAULT_MAX_SITES),
-    };
-    let mut predict = Predict {
-        values: &values,
-        next: &mut base,
-    };
-    let next = model.run(&mut predict)?;
-    base.visited.check()?;
-    let ll = ll_factual + base.ll;
-    let mut ran = finish(problem, s, next, &base.cap)?;
-    ran.ll_action = ll_intent;
-    Ok((ran, ll))
+    })?;
+    finish(problem, s, next, &cap)
 }
 
 /// A step query as a model, for the inference runners (tabulation): its output is the
 /// successor, the observation and the reward.
-pub(crate) struct StepModel<'a, P: CausalStep> {
+pub(crate) struct StepModel<'a, P: Spec> {
     pub(crate) problem: &'a P,
     pub(crate) sites: &'a Sites,
     pub(crate) s: &'a P::State,
-    pub(crate) query: StepQuery<P::Action>,
-}
-
-/// Which run a [`StepModel`] is.
-#[derive(Clone, Copy, Debug)]
-pub(crate) enum StepQuery<A> {
-    /// One world, the action handled as given.
-    Plain(ActionMode<A>),
-    /// The twin worlds of a counterfactual: reflex felt, action done.
-    Twin {
-        /// The reflex the agent felt.
-        intent: A,
-        /// The action it took.
-        action: A,
-    },
+    pub(crate) query: Query<P::Action>,
 }
 
 /// One tabulated outcome: successor, observation, reward.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) struct StepOutcome<S, Z> {
+pub(crate) struct TableOutcome<S, Z> {
     pub(crate) next: S,
     pub(crate) obs: Z,
     pub(crate) reward: f64,
 }
 
-impl<P: CausalStep> ModelInfo for StepModel<'_, P> {
+impl<P: Spec> ModelInfo for StepModel<'_, P> {
     fn graph(&self) -> &'static Graph {
         self.sites.graph
     }
 }
 
-impl<P: CausalStep> Model<f64> for StepModel<'_, P> {
-    type Output = StepOutcome<P::State, P::Obs>;
+impl<P: Spec> Model<f64> for StepModel<'_, P> {
+    type Output = TableOutcome<P::State, P::Obs>;
 
     fn run<H: Handler<f64>>(&self, handler: &mut H) -> Result<Self::Output> {
-        let ran = match self.query {
-            StepQuery::Plain(mode) => run_step(self.problem, self.sites, self.s, mode, handler)?,
-            StepQuery::Twin { intent, action } => {
-                run_twin(self.problem, self.sites, self.s, intent, action, handler)?
-            }
-        };
+        let ran = run_query(self.problem, self.sites, self.s, self.query, None, handler)?;
         let obs = ran
             .obs
             .ok_or_else(|| Error::InvalidQuery("the step produced no observation".into()))?;
-        Ok(StepOutcome {
+        Ok(TableOutcome {
             next: ran.next,
             obs,
             reward: ran.reward,

@@ -6,26 +6,26 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use rand::RngExt;
 
-use crate::causal::problem::{CausalStep, Sites, legal_index, rollout_index};
-use crate::causal::run::{ActionMode, Ran, sample_step, sample_twin};
-use crate::causal::semantics::{Counterfactual, Markov, ReflexObs, ReflexState, Semantics};
+use crate::causal::core::{Bridge, Outcome};
+use crate::causal::run::Query;
+use crate::causal::semantics::{Reading, Semantics};
+use crate::causal::step::Spec;
 use crate::effects::base::survived;
 use crate::error::{Error, Result};
-use crate::pomdp::{Pomdp, Step, ValuedAction, check_action};
-use crate::rng::keys::{CAUSAL_PROBE, CAUSAL_REFLEXES as REFLEX_STREAM};
+use crate::pomdp::{Pomdp, Step, ValuedAction, check_action, draw_weighted};
+use crate::rng::keys::{CAUSAL_PROBE, CAUSAL_REFLEXES};
 use crate::rng::{SiteRng, stream};
-use crate::value::Category;
 
 /// The default number of runs a sampled observational or counterfactual step tries before it
 /// treats the action as never taken (see [`SampledPomdp::with_max_tries`]).
 pub const DEFAULT_MAX_TRIES: usize = 1_000;
 
 /// The least number of particles of a sampled counterfactual model's initial belief.
-pub(super) const REFLEX_DRAWS: usize = 256;
+const REFLEX_DRAWS: usize = 256;
 
 /// A causal POMDP whose every step runs the SCM (built by
-/// [`Semantic::sampled`](crate::causal::Semantic::sampled)): no list of states is needed, so
-/// states may be large or continuous. Beliefs are particle filters
+/// [`PomdpBuilder::sampled`](crate::causal::PomdpBuilder::sampled)): no list of states is
+/// needed, so states may be large or continuous. Beliefs are particle filters
 /// ([`ParticleFilter`](crate::pomdp::ParticleFilter)), weighted by the observation site's
 /// likelihood under the semantics.
 ///
@@ -36,18 +36,15 @@ pub(super) const REFLEX_DRAWS: usize = 256;
 ///   observational conditional. The expected number of runs is 1 / P(A = a | s).
 /// - **Counterfactual**: the twin-world run (factual world with the felt reflex observed,
 ///   counterfactual world with `do(A = a)` and the values of the sites the action cannot
-///   affect), accepted with the
-///   probability of the reflex; then the successor's reflex is drawn from a run of the
-///   unintervened step.
+///   affect), accepted with the probability of the reflex; then the successor's reflex is
+///   drawn from a run of the unintervened step.
 ///
 /// An action that no run among `max_tries` accepts is treated as never taken by the reflex
 /// there: the model ends the episode with the lowest reward of the reward range, and counts it
 /// ([`never_taken`](Self::never_taken)). Runs whose `observe!` evidence is not a probability
 /// (a density above 1) cannot be accepted this way and are an error.
-pub struct SampledPomdp<P: CausalStep, Sem> {
-    problem: P,
-    sites: Sites,
-    n_actions: usize,
+pub struct SampledPomdp<P: Spec, Sem> {
+    bridge: Bridge<P>,
     min_reward: f64,
     max_reward: f64,
     max_tries: usize,
@@ -58,9 +55,14 @@ pub struct SampledPomdp<P: CausalStep, Sem> {
     _sem: PhantomData<Sem>,
 }
 
-impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
+/// A planner state for problem `P` under `Sem`.
+type StateOf<P, Sem> = <Sem as Reading>::State<<P as Spec>::State, <P as Spec>::Action>;
+/// A planner observation for problem `P` under `Sem`.
+type ObsOf<P, Sem> = <Sem as Reading>::Obs<<P as Spec>::Obs, <P as Spec>::Action>;
+
+impl<P: Spec, Sem: Semantics> SampledPomdp<P, Sem> {
     pub(crate) fn build(problem: &P) -> Result<Self> {
-        let sites = problem.resolve()?;
+        let bridge = Bridge::new(problem)?;
         let Some((min_reward, max_reward)) = problem.given_reward_range() else {
             return Err(Error::InvalidConfig {
                 param: "reward_range",
@@ -69,8 +71,8 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
                     .into(),
             });
         };
-        if let Some(o) = sites.observation {
-            let g = sites.graph;
+        if let Some(o) = bridge.sites.observation {
+            let g = bridge.sites.graph;
             let used = g.output_parents.contains(&o.name)
                 || g.sites.iter().any(|s| s.parents.contains(&o.name));
             if used {
@@ -86,9 +88,7 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
             }
         }
         let mut model = SampledPomdp {
-            problem: problem.clone(),
-            sites,
-            n_actions: problem.num_actions(),
+            bridge,
             min_reward,
             max_reward,
             max_tries: DEFAULT_MAX_TRIES,
@@ -99,16 +99,10 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
         // Probe: every action from the first start state, so that a wrong type, a site never
         // visited or a model error shows now, not in the middle of a search.
         let s0 = &problem.initial()[0].0;
-        for a in 0..model.n_actions {
+        for a in 0..model.bridge.num_actions() {
             let mut rng = stream(CAUSAL_PROBE, a as u64, 0);
-            if let Some((ran, _)) = survived(sample_step(
-                &model.problem,
-                &model.sites,
-                s0,
-                ActionMode::Set(action::<P>(a)?),
-                None,
-                &mut rng,
-            ))? {
+            let q = Query::Set(model.bridge.action(a)?);
+            if let Some((ran, _)) = survived(model.bridge.sample(s0, q, None, &mut rng))? {
                 model.check_reward(s0, ran.reward, a)?;
                 model.placeholder = model.placeholder.or(ran.obs);
             }
@@ -135,28 +129,19 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
 
     /// The problem.
     pub fn problem(&self) -> &P {
-        &self.problem
+        &self.bridge.problem
     }
 
     /// The sites on a back-door path from the action to the successor (from the SCM's static
     /// graph).
     pub fn confounders(&self) -> &[&'static str] {
-        &self.sites.confounders
+        self.bridge.confounders()
     }
 
     /// How many steps so far found their action never taken (no accepted run among
     /// `max_tries`) and ended the episode with the lowest reward.
     pub fn never_taken(&self) -> u64 {
         self.never_taken.load(Ordering::Relaxed)
-    }
-
-    /// The best worst action as far as a model whose rewards cannot be listed knows: any
-    /// action, at the lowest reward of the given range.
-    fn floor(&self) -> ValuedAction {
-        ValuedAction {
-            action: 0,
-            value: self.min_reward,
-        }
     }
 
     #[inline(always)]
@@ -169,7 +154,10 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
 
     #[cold]
     fn bad_reward(&self, s: &P::State, r: f64, a: usize) -> Result<()> {
-        let act = P::Action::from_index(a).map_or_else(|| "?".to_string(), |x| format!("{x:?}"));
+        let act = self
+            .bridge
+            .action(a)
+            .map_or_else(|_| "?".to_string(), |x| format!("{x:?}"));
         if !r.is_finite() {
             return Err(Error::InvalidQuery(format!(
                 "the step from {s:?} with action {a} ({act}) returned reward {r}: every reward \
@@ -189,18 +177,21 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
         Ok(())
     }
 
-    /// A run of the step accepted with the probability of its evidence (the conditioned
-    /// action, `observe!` sites): `None` when no run among `max_tries` is accepted.
+    /// A run of query `q` from `s` accepted with the probability of its evidence (the
+    /// conditioned action, `observe!` sites): `None` when no run among `max_tries` is
+    /// accepted.
     #[inline(always)]
     fn accepted(
         &self,
+        s: &P::State,
+        q: Query<P::Action>,
+        obs_given: Option<P::Obs>,
         rng: &mut SiteRng,
-        mut run: impl FnMut(&mut SiteRng) -> Result<(RanOf<P>, f64)>,
-    ) -> Result<Option<RanOf<P>>> {
+    ) -> Result<Option<Outcome<P>>> {
         // `max_tries` ≥ 1 (`with_max_tries`); a run without evidence (an interventional step)
         // is accepted at the first.
         for _ in 0..self.max_tries {
-            let Some((ran, ll)) = survived(run(rng))? else {
+            let Some((ran, ll)) = survived(self.bridge.sample(s, q, obs_given, rng))? else {
                 continue;
             };
             if ll == 0.0 {
@@ -223,14 +214,14 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
             "a run of `{}` has evidence of likelihood {} > 1 (an `observe!` site with a \
              density): a sampled step accepts runs with the probability of their evidence, \
              which must be a probability; tabulate the model by importance sampling instead",
-            self.sites.graph.model,
+            self.bridge.sites.graph.model,
             ll.exp()
         ))
     }
 
     /// The weight of an observation on a run: its site's likelihood, or whether the computed
     /// observation equals it.
-    fn obs_weight(&self, ran: &RanOf<P>, obs: &P::Obs) -> f64 {
+    fn obs_weight(ran: &Outcome<P>, obs: &P::Obs) -> f64 {
         match ran.obs {
             // The observation was computed (it is not a site): compare.
             Some(z) => {
@@ -244,142 +235,15 @@ impl<P: CausalStep, Sem: Semantics> SampledPomdp<P, Sem> {
         }
     }
 
-    fn placeholder_obs(&self) -> Result<P::Obs> {
-        self.placeholder.ok_or_else(|| {
-            Error::InvalidQuery(
-                "no run of the step from the first start state succeeded when the model was \
-                 built, so there is no observation to report"
-                    .into(),
-            )
-        })
+    /// The planner observation of a step that showed `z` and left the reflex `felt`.
+    fn obs(&self, z: Option<P::Obs>, felt: Option<P::Action>) -> Result<ObsOf<P, Sem>> {
+        Sem::obs(z, felt)
+            .ok_or_else(|| Error::InvalidQuery("the step produced no observation".into()))
     }
 
-    fn obs_given(&self, obs: P::Obs) -> Option<P::Obs> {
-        self.sites.observation.map(|_| obs)
-    }
-}
-
-type RanOf<P> = Ran<<P as CausalStep>::State, <P as CausalStep>::Obs, <P as CausalStep>::Action>;
-
-fn action<P: CausalStep>(a: usize) -> Result<P::Action> {
-    P::Action::from_index(a).ok_or_else(|| Error::InvalidAction {
-        action: a,
-        actions: P::Action::COUNT.unwrap_or(0),
-    })
-}
-
-fn mode<Sem: Markov, A>(a: A) -> ActionMode<A> {
-    if Sem::CONDITION {
-        ActionMode::Condition(a)
-    } else {
-        ActionMode::Set(a)
-    }
-}
-
-impl<P: CausalStep, Sem: Markov> Pomdp for SampledPomdp<P, Sem> {
-    type State = P::State;
-    type Obs = P::Obs;
-
-    fn num_actions(&self) -> usize {
-        self.n_actions
-    }
-
-    fn discount(&self) -> f64 {
-        self.problem.gamma()
-    }
-
-    #[inline]
-    fn step(&self, s: &P::State, a: usize, rng: &mut SiteRng) -> Result<Step<P::State, P::Obs>> {
-        check_action(self, a)?;
-        let m = mode::<Sem, _>(action::<P>(a)?);
-        let Some(ran) = self.accepted(
-            rng,
-            #[inline(always)]
-            |rng| sample_step(&self.problem, &self.sites, s, m, None, rng),
-        )?
-        else {
-            // Never taken by the reflex here: no data, so the episode ends at the worst.
-            return Ok(Step {
-                next: s.clone(),
-                reward: self.min_reward,
-                obs: self.placeholder_obs()?,
-                terminal: true,
-            });
-        };
-        self.check_reward(s, ran.reward, a)?;
-        let Some(obs) = ran.obs else {
-            return Err(Error::InvalidQuery(
-                "the step produced no observation".into(),
-            ));
-        };
-        Ok(Step {
-            next: ran.next,
-            reward: ran.reward,
-            obs,
-            terminal: ran.terminal,
-        })
-    }
-
-    fn weighted_step(
-        &self,
-        s: &P::State,
-        a: usize,
-        obs: P::Obs,
-        rng: &mut SiteRng,
-    ) -> Result<Option<(P::State, f64)>> {
-        check_action(self, a)?;
-        let m = mode::<Sem, _>(action::<P>(a)?);
-        let given = self.obs_given(obs);
-        let Some(ran) = self.accepted(
-            rng,
-            #[inline(always)]
-            |rng| sample_step(&self.problem, &self.sites, s, m, given, rng),
-        )?
-        else {
-            return Ok(None);
-        };
-        if ran.terminal {
-            return Ok(None);
-        }
-        let w = self.obs_weight(&ran, &obs);
-        Ok(Some((ran.next, w)))
-    }
-
-    fn initial_belief(&self) -> Vec<(P::State, f64)> {
-        self.problem.initial().to_vec()
-    }
-
-    fn max_reward(&self) -> f64 {
-        self.max_reward
-    }
-
-    fn best_worst_action(&self) -> ValuedAction {
-        self.floor()
-    }
-
-    fn default_action(&self, states: &[Self::State], _rng: &mut SiteRng) -> Option<usize> {
-        rollout_index(&self.problem, states.first())
-    }
-
-    fn legal(&self, s: &Self::State, a: usize) -> bool {
-        legal_index(&self.problem, s, a)
-    }
-
-    fn state_upper_bound(&self, s: &Self::State) -> Option<f64> {
-        self.problem.upper_bound_at(s)
-    }
-}
-
-// Counterfactual semantics: the planner's state carries the reflex it feels.
-
-impl<P: CausalStep> SampledPomdp<P, Counterfactual> {
-    /// Draws the reflex felt at `s`: the action site's value in an unintervened run.
+    /// Draws the reflex felt at `s`: the action site's value in an accepted unintervened run.
     fn draw_reflex(&self, s: &P::State, rng: &mut SiteRng) -> Result<Option<P::Action>> {
-        let ran = self.accepted(
-            rng,
-            #[inline(always)]
-            |rng| sample_step(&self.problem, &self.sites, s, ActionMode::Free, None, rng),
-        )?;
+        let ran = self.accepted(s, Query::Free, None, rng)?;
         Ok(ran.and_then(|r| r.reflex))
     }
 
@@ -388,15 +252,7 @@ impl<P: CausalStep> SampledPomdp<P, Counterfactual> {
     /// `r` when the run has no other evidence; otherwise whether the reflex of an accepted
     /// unintervened run is `r`.
     fn reflex_likelihood(&self, s: &P::State, r: P::Action, rng: &mut SiteRng) -> Result<f64> {
-        let mode = ActionMode::Condition(r);
-        match survived(sample_step(
-            &self.problem,
-            &self.sites,
-            s,
-            mode,
-            None,
-            &mut *rng,
-        ))? {
+        match survived(self.bridge.sample(s, Query::Condition(r), None, &mut *rng))? {
             Some((ran, ll)) if ll == ran.ll_action => return Ok(ll.exp()),
             Some(_) | None => {}
         }
@@ -408,150 +264,126 @@ impl<P: CausalStep> SampledPomdp<P, Counterfactual> {
     }
 }
 
-impl<P: CausalStep> Pomdp for SampledPomdp<P, Counterfactual> {
-    type State = ReflexState<P::State, P::Action>;
-    type Obs = ReflexObs<P::Obs, P::Action>;
+impl<P: Spec, Sem: Semantics> Pomdp for SampledPomdp<P, Sem> {
+    type State = StateOf<P, Sem>;
+    type Obs = ObsOf<P, Sem>;
 
     fn num_actions(&self) -> usize {
-        self.n_actions
+        self.bridge.num_actions()
     }
 
     fn discount(&self) -> f64 {
-        self.problem.gamma()
+        self.bridge.problem.gamma()
     }
 
+    #[inline]
     fn step(
         &self,
-        s: &Self::State,
+        x: &Self::State,
         a: usize,
         rng: &mut SiteRng,
     ) -> Result<Step<Self::State, Self::Obs>> {
         check_action(self, a)?;
-        let act = action::<P>(a)?;
-        let intent = s.reflex.ok_or_else(|| {
-            Error::InvalidQuery(format!(
-                "the counterfactual state {:?} has no reflex: only terminal states lack one",
-                s.state
-            ))
-        })?;
-        let ran = self.accepted(
-            rng,
-            #[inline(always)]
-            |rng| sample_twin(&self.problem, &self.sites, &s.state, intent, act, None, rng),
-        )?;
-        let Some(ran) = ran else {
-            // The reflex `intent` is never felt here: the model has no counterfactual for it.
+        let s = Sem::base(x);
+        let Some(q) = Sem::query(x, self.bridge.action(a)?) else {
+            return Err(Error::InvalidQuery(format!(
+                "the counterfactual state {s:?} has no reflex: only terminal states lack one"
+            )));
+        };
+        let Some(ran) = self.accepted(s, q, None, rng)? else {
+            // Never taken by the reflex here: no data, so the episode ends at the worst.
+            let obs = Sem::obs(self.placeholder, None).ok_or_else(|| {
+                Error::InvalidQuery(
+                    "no run of the step from the first start state succeeded when the model \
+                     was built, so there is no observation to report"
+                        .into(),
+                )
+            })?;
             return Ok(Step {
-                next: ReflexState {
-                    state: s.state.clone(),
-                    reflex: None,
-                },
+                next: Sem::state(s.clone(), None),
                 reward: self.min_reward,
-                obs: ReflexObs {
-                    obs: None,
-                    reflex: None,
-                },
+                obs,
                 terminal: true,
             });
         };
-        self.check_reward(&s.state, ran.reward, a)?;
-        let next_reflex = if ran.terminal {
-            None
-        } else {
+        self.check_reward(s, ran.reward, a)?;
+        let felt = if Sem::FEELS && !ran.terminal {
             self.draw_reflex(&ran.next, rng)?
+        } else {
+            None
         };
-        let obs = ran.obs;
         Ok(Step {
-            next: ReflexState {
-                state: ran.next,
-                reflex: next_reflex,
-            },
+            obs: self.obs(ran.obs, felt)?,
+            next: Sem::state(ran.next, felt),
             reward: ran.reward,
-            obs: ReflexObs {
-                obs,
-                reflex: next_reflex,
-            },
             terminal: ran.terminal,
         })
     }
 
     fn weighted_step(
         &self,
-        s: &Self::State,
+        x: &Self::State,
         a: usize,
         obs: Self::Obs,
         rng: &mut SiteRng,
     ) -> Result<Option<(Self::State, f64)>> {
         check_action(self, a)?;
-        let act = action::<P>(a)?;
-        let (Some(intent), Some(z), Some(r)) = (s.reflex, obs.obs, obs.reflex) else {
+        let act = self.bridge.action(a)?;
+        let (z, felt) = Sem::split(&obs);
+        let (Some(q), Some(z)) = (Sem::query(x, act), z) else {
             return Ok(None);
         };
-        let given = self.obs_given(z);
-        let Some(ran) = self.accepted(
-            rng,
-            #[inline(always)]
-            |rng| {
-                sample_twin(
-                    &self.problem,
-                    &self.sites,
-                    &s.state,
-                    intent,
-                    act,
-                    given,
-                    rng,
-                )
-            },
-        )?
-        else {
+        if Sem::FEELS && felt.is_none() {
+            return Ok(None);
+        }
+        let given = self.bridge.sites.observation.map(|_| z);
+        let Some(ran) = self.accepted(Sem::base(x), q, given, rng)? else {
             return Ok(None);
         };
         if ran.terminal {
             return Ok(None);
         }
-        let w = self.obs_weight(&ran, &z) * self.reflex_likelihood(&ran.next, r, rng)?;
-        Ok(Some((
-            ReflexState {
-                state: ran.next,
-                reflex: Some(r),
-            },
-            w,
-        )))
+        let mut w = Self::obs_weight(&ran, &z);
+        if let Some(r) = felt {
+            w *= self.reflex_likelihood(&ran.next, r, rng)?;
+        }
+        Ok(Some((Sem::state(ran.next, felt), w)))
     }
 
-    /// The start states, each replicated to at least `REFLEX_DRAWS` (256) particles in all,
-    /// every particle with a reflex drawn from an accepted run of the unintervened step (fixed
-    /// streams): a sample of the start state and its reflex. A reflex rarer than about one in
-    /// that many may be missing, and a world that starts with it leaves this belief depleted.
+    /// The start states; under counterfactual semantics each replicated to at least
+    /// `REFLEX_DRAWS` (256) particles in all, every particle with a reflex drawn from an
+    /// accepted run of the unintervened step (fixed streams): a sample of the start state and
+    /// its reflex. A reflex rarer than about one in that many may be missing, and a world that
+    /// starts with it leaves this belief depleted.
     fn initial_belief(&self) -> Vec<(Self::State, f64)> {
-        let initial: Vec<&(P::State, f64)> = self
-            .problem
-            .initial()
-            .iter()
-            .filter(|(_, w)| *w > 0.0)
-            .collect();
+        let initial = self.bridge.problem.initial();
+        if !Sem::FEELS {
+            return initial
+                .iter()
+                .map(|(s, w)| (Sem::state(s.clone(), None), *w))
+                .collect();
+        }
+        let initial: Vec<&(P::State, f64)> = initial.iter().filter(|(_, w)| *w > 0.0).collect();
         let copies = REFLEX_DRAWS.div_ceil(initial.len().max(1));
         let mut out = Vec::with_capacity(initial.len() * copies);
         for (i, (s, w)) in initial.into_iter().enumerate() {
             for k in 0..copies {
-                let mut rng = stream(REFLEX_STREAM, i as u64, k as u64);
+                let mut rng = stream(CAUSAL_REFLEXES, i as u64, k as u64);
                 if let Ok(Some(r)) = self.draw_reflex(s, &mut rng) {
-                    out.push((
-                        ReflexState {
-                            state: s.clone(),
-                            reflex: Some(r),
-                        },
-                        w / copies as f64,
-                    ));
+                    out.push((Sem::state(s.clone(), Some(r)), w / copies as f64));
                 }
             }
         }
         out
     }
 
-    /// A start state, then its reflex from an accepted run of the unintervened step.
+    /// A start state, then (under counterfactual semantics) its reflex from an accepted run of
+    /// the unintervened step.
     fn initial_state(&self, rng: &mut SiteRng) -> Result<Self::State> {
-        let state = crate::pomdp::draw_weighted(self.problem.initial(), rng)?;
+        let state = draw_weighted(self.bridge.problem.initial(), rng)?;
+        if !Sem::FEELS {
+            return Ok(Sem::state(state, None));
+        }
         let reflex = self.draw_reflex(&state, rng)?;
         if reflex.is_none() {
             return Err(Error::InvalidQuery(format!(
@@ -560,43 +392,45 @@ impl<P: CausalStep> Pomdp for SampledPomdp<P, Counterfactual> {
                 self.max_tries
             )));
         }
-        Ok(ReflexState { state, reflex })
+        Ok(Sem::state(state, reflex))
     }
 
-    fn initial_obs(&self, s: &Self::State) -> Option<Self::Obs> {
-        Some(ReflexObs {
-            obs: None,
-            reflex: s.reflex,
-        })
+    fn initial_obs(&self, x: &Self::State) -> Option<Self::Obs> {
+        Sem::initial_obs(x)
     }
 
     fn max_reward(&self) -> f64 {
         self.max_reward
     }
 
+    /// The best worst action as far as a model whose rewards cannot be listed knows: any
+    /// action, at the lowest reward of the given range.
     fn best_worst_action(&self) -> ValuedAction {
-        self.floor()
+        ValuedAction {
+            action: 0,
+            value: self.min_reward,
+        }
     }
 
     fn default_action(&self, states: &[Self::State], _rng: &mut SiteRng) -> Option<usize> {
-        rollout_index(&self.problem, states.first().map(|s| &s.state))
+        self.bridge.default_action(states.first().map(Sem::base))
     }
 
-    fn legal(&self, s: &Self::State, a: usize) -> bool {
-        legal_index(&self.problem, &s.state, a)
+    fn legal(&self, x: &Self::State, a: usize) -> bool {
+        self.bridge.legal(Sem::base(x), a)
     }
 
-    fn state_upper_bound(&self, s: &Self::State) -> Option<f64> {
-        self.problem.upper_bound_at(&s.state)
+    fn state_upper_bound(&self, x: &Self::State) -> Option<f64> {
+        self.bridge.upper_bound(Sem::base(x))
     }
 }
 
-impl<P: CausalStep, Sem: Semantics> std::fmt::Debug for SampledPomdp<P, Sem> {
+impl<P: Spec, Sem: Semantics> std::fmt::Debug for SampledPomdp<P, Sem> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SampledPomdp")
-            .field("model", &self.sites.graph.model)
+            .field("model", &self.bridge.sites.graph.model)
             .field("semantics", &Sem::NAME)
-            .field("actions", &self.n_actions)
+            .field("actions", &self.bridge.num_actions())
             .field("reward_range", &(self.min_reward, self.max_reward))
             .field("max_tries", &self.max_tries)
             .finish()

@@ -174,11 +174,11 @@ impl<G: rand::Rng, R: Real> Handler<R> for Sampler<G, R> {
             msg.log_prob = R::zero();
             return Ok(());
         }
-        let drawn = msg.value.is_none();
+        let drawn = msg.value().is_none();
         if drawn {
             msg.set_value(msg.dist.sample(&mut self.rng), ValueSource::PriorDraw);
         }
-        let Some(v) = &msg.value else {
+        let Some(v) = msg.value() else {
             return Ok(());
         };
         if msg.is_prior_draw() {
@@ -227,7 +227,7 @@ pub(crate) fn score_given<D: Distribution<R>, R: Real>(
     msg: &mut Msg<'_, D, R>,
     zero_site: &mut Option<&'static SiteInfo>,
 ) -> Result<R> {
-    let raw = match &msg.value {
+    let raw = match msg.value() {
         Some(v) => msg.dist.log_prob(v),
         None => R::zero(),
     };
@@ -368,7 +368,7 @@ impl<R: Real> Handler<R> for Enumerator<R> {
             msg.log_prob = R::zero();
             return Ok(());
         }
-        let lp = match &msg.value {
+        let lp = match msg.value() {
             None => {
                 let n = msg
                     .dist
@@ -390,7 +390,7 @@ impl<R: Real> Handler<R> for Enumerator<R> {
                         dist: msg.dist.name(),
                     })?;
                 let lp = msg.dist.log_prob(&v) * msg.scale;
-                msg.value = Some(v);
+                msg.set_value(v, ValueSource::Unset);
                 msg.log_prob = lp;
                 if lp.to_f64() == f64::NEG_INFINITY {
                     return Err(Error::pruned());

@@ -30,9 +30,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for InterveneHandler<'_, H> {
             // Checked even when an inner intervention wins: a wrongly typed value is an error
             // wherever it sits in the stack.
             let v = self.data.typed(i, "intervene", &msg.addr)?;
-            if msg.intervention.is_none() {
-                msg.intervention = Some(v);
-            }
+            msg.intervene(v);
             self.mark_used(i, &msg.addr)?;
         }
         self.next.sample(msg)

@@ -61,6 +61,7 @@ mod replay;
 mod scale;
 mod seed;
 mod trace;
+pub(crate) mod twin;
 pub(crate) mod visits;
 
 pub use addr::{Addr, AddrError, AddrKey, Graph, Index, SiteInfo, SiteKind};

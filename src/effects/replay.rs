@@ -52,7 +52,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for ReplayHandler<'_, H> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
         if !msg.blocked
-            && msg.value.is_none()
+            && msg.value().is_none()
             && let Some(i) = self.trace.position(&msg.addr, self.cursor.get())
         {
             self.cursor.set(i + 1);

@@ -45,7 +45,7 @@ impl<H> SeedHandler<H> {
 impl<R: Real, H: Handler<R>> Handler<R> for SeedHandler<H> {
     #[inline(always)]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        if !msg.blocked && msg.value.is_none() && msg.intervention.is_none() {
+        if !msg.blocked && msg.value().is_none() && !msg.is_intervened() {
             msg.set_value(msg.dist.sample(&mut self.rng), ValueSource::PriorDraw);
         }
         self.next.sample(msg)

@@ -154,12 +154,12 @@ impl<R: Real, H: Handler<R>> Handler<R> for TraceHandler<'_, H> {
         if blocked {
             return Ok(());
         }
-        let (value, kind, factual) = match (&msg.intervention, &msg.value) {
+        let (value, kind, factual) = match (msg.intervention(), msg.value()) {
             (Some(iv), v) => (
                 iv.to_value(),
                 EntryKind::Intervened,
                 if msg.is_observed() {
-                    v.as_ref().map(SiteValue::to_value)
+                    v.map(SiteValue::to_value)
                 } else {
                     None
                 },

@@ -46,17 +46,14 @@
 //! # Ok::<(), cardespot::Error>(())
 //! ```
 
-use smallvec::SmallVec;
-
-use crate::dist::Distribution;
+use crate::effects::twin::{World, run_twin};
 use crate::effects::visits::{Resolved, check_visited};
 use crate::effects::{
-    Addr, Assignment, BlockHandler, ConditionHandler, Graph, Handler, Hide, InterveneHandler,
-    Model, ModelInfo, Msg, SiteInfo, ValueSource, VisitLog,
+    Assignment, ConditionHandler, Graph, Handler, InterveneHandler, Model, ModelInfo, SiteInfo,
+    VisitLog,
 };
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::real::Real;
-use crate::value::{SiteValue, Value};
 
 /// A counterfactual query as a model: see the [module documentation](crate::infer::counterfactual).
 #[derive(Clone, Debug)]
@@ -93,7 +90,7 @@ impl<M: ModelInfo> Counterfactual<M> {
     /// Declares the exogenous sites by name.
     ///
     /// # Errors
-    /// [`Error::UnknownSite`] for a name the model lacks.
+    /// [`Error::UnknownSite`](crate::Error::UnknownSite) for a name the model lacks.
     pub fn with_exogenous(mut self, names: &[&str]) -> Result<Self> {
         let g = self.model.graph();
         self.exogenous = names
@@ -118,62 +115,6 @@ impl<M: ModelInfo> Counterfactual<M> {
             crate::cast::id32(self.intervention.len()),
         );
         (log.part(first, ne), log.part(first + ne, ni))
-    }
-}
-
-/// Records the factual world's exogenous values.
-pub(crate) struct Abduct<'a, H> {
-    pub(crate) exogenous: &'a [&'static SiteInfo],
-    pub(crate) values: &'a mut SmallVec<[(Addr, Value); 8]>,
-    pub(crate) next: H,
-}
-
-impl<R: Real, H: Handler<R>> Handler<R> for Abduct<'_, H> {
-    #[inline]
-    fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        self.next.sample(msg)?;
-        if self
-            .exogenous
-            .iter()
-            .any(|s| std::ptr::eq(*s, msg.addr.site))
-        {
-            let Some(v) = msg.received().map(SiteValue::to_value) else {
-                return Ok(());
-            };
-            self.values.push((msg.addr, v));
-        }
-        Ok(())
-    }
-}
-
-/// Gives the counterfactual world's exogenous sites the factual values.
-pub(crate) struct Predict<'a, H> {
-    pub(crate) values: &'a [(Addr, Value)],
-    pub(crate) next: H,
-}
-
-impl<R: Real, H: Handler<R>> Handler<R> for Predict<'_, H> {
-    #[inline]
-    fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        if msg.is_observed() && msg.intervention.is_none() {
-            // Observations are the factual world's evidence, already scored there; their
-            // counterparts in the counterfactual world are unobserved.
-            msg.value = None;
-            msg.source = ValueSource::Unset;
-        }
-        if msg.intervention.is_none()
-            && let Some((_, v)) = self.values.iter().find(|(a, _)| *a == msg.addr)
-        {
-            let typed = D::Value::from_value(v).ok_or_else(|| Error::WrongType {
-                handler: "counterfactual",
-                site: msg.addr.to_string(),
-                expected: D::Value::TYPE_NAME,
-                got: v.type_name(),
-            })?;
-            // Already weighted in the factual world: fixed here, adding nothing.
-            msg.intervention = Some(typed);
-        }
-        self.next.sample(msg)
     }
 }
 
@@ -215,37 +156,44 @@ impl<R: Real, M: Model<R>> Model<R> for Counterfactual<M> {
     }
 
     fn run_in<H: Handler<R>>(&self, log: VisitLog<'_>, handler: &mut H) -> Result<M::Output> {
-        let (evidence, _) = self.logs(log);
-        let mut values: SmallVec<[(Addr, Value); 8]> = SmallVec::new();
-        {
-            // The factual world: scored, but hidden from the handlers outside.
-            let hide = Hide::All;
-            let block = BlockHandler::new(&hide, &mut *handler);
-            let abduct = Abduct {
-                exogenous: &self.exogenous,
-                values: &mut values,
-                next: block,
-            };
-            let mut cond =
-                ConditionHandler::new(&self.evidence, &self.evidence_sites, evidence, abduct);
-            self.model.run_in(log, &mut cond)?;
-        }
-        // The counterfactual world runs the model again within this execution: under a new
-        // execution number, so that an effect inside the model using an entry once in each
-        // world is not taken for an address visited twice.
-        let log = log.next_world();
-        let (_, intervention) = self.logs(log);
-        let predict = Predict {
-            values: &values,
-            next: &mut *handler,
-        };
-        let mut act = InterveneHandler::new(
-            &self.intervention,
-            &self.intervention_sites,
-            intervention,
-            predict,
-        );
-        self.model.run_in(log, &mut act)
+        run_twin(
+            &self.exogenous,
+            log,
+            handler,
+            &mut Factual(self),
+            &mut Acted(self),
+        )
+    }
+}
+
+/// The factual world of a counterfactual query: the model with its evidence conditioned on.
+struct Factual<'c, M>(&'c Counterfactual<M>);
+
+impl<R: Real, M: Model<R>> World<R> for Factual<'_, M> {
+    type Output = M::Output;
+
+    #[inline]
+    fn run<H: Handler<R>>(&mut self, log: VisitLog<'_>, next: H) -> Result<M::Output> {
+        let q = self.0;
+        let (evidence, _) = q.logs(log);
+        let mut cond = ConditionHandler::new(&q.evidence, &q.evidence_sites, evidence, next);
+        q.model.run_in(log, &mut cond)
+    }
+}
+
+/// The counterfactual world of a counterfactual query: the model with its intervention.
+struct Acted<'c, M>(&'c Counterfactual<M>);
+
+impl<R: Real, M: Model<R>> World<R> for Acted<'_, M> {
+    type Output = M::Output;
+
+    #[inline]
+    fn run<H: Handler<R>>(&mut self, log: VisitLog<'_>, next: H) -> Result<M::Output> {
+        let q = self.0;
+        let (_, intervention) = q.logs(log);
+        let mut act =
+            InterveneHandler::new(&q.intervention, &q.intervention_sites, intervention, next);
+        q.model.run_in(log, &mut act)
     }
 }
 

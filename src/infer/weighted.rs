@@ -94,7 +94,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for Recorder<'_, H> {
         }
         // `Msg::received` spelt out: through it, the unrecorded `importance_5000_see_up`
         // measured 139.5–140.7 µs against 130.4–134.4 (the same loop, laid out otherwise).
-        let v = match (&msg.intervention, &msg.value) {
+        let v = match (msg.intervention(), msg.value()) {
             (Some(v), _) | (None, Some(v)) => v.to_value(),
             _ => return Ok(()),
         };

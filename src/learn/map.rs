@@ -127,7 +127,7 @@ struct ParamHandler<'s, H> {
 
 impl<H: Handler<Var>> Handler<Var> for ParamHandler<'_, H> {
     fn sample<D: Distribution<Var>>(&mut self, msg: &mut Msg<'_, D, Var>) -> Result<()> {
-        if msg.blocked || msg.intervention.is_some() || msg.value.is_some() {
+        if msg.blocked || msg.is_intervened() || msg.value().is_some() {
             return self.next.sample(msg);
         }
         let Some(support) = msg.dist.support() else {
@@ -181,7 +181,7 @@ impl<H: Handler<Var>> Handler<Var> for ParamHandler<'_, H> {
             let lp = msg.dist.log_prob(&value) * msg.scale;
             state.prior += lp;
         }
-        msg.intervention = Some(value);
+        msg.intervene(value);
         msg.log_prob = Var::constant(0.0);
         self.next.sample(msg)
     }

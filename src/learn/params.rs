@@ -260,7 +260,7 @@ pub struct ParamValuesHandler<'a, H> {
 impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
     #[inline]
     fn sample<D: Distribution<R>>(&mut self, msg: &mut Msg<'_, D, R>) -> Result<()> {
-        if msg.blocked || msg.intervention.is_some() {
+        if msg.blocked || msg.is_intervened() {
             return self.next.sample(msg);
         }
         let Some(support) = msg.dist.support() else {
@@ -280,7 +280,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
                 }
                 other => other?,
             }
-            if msg.is_prior_draw() && msg.intervention.is_none() {
+            if msg.is_prior_draw() && !msg.is_intervened() {
                 return Err(Error::MissingParameter {
                     site: msg.addr.to_string(),
                 });
@@ -309,7 +309,7 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
                 expected: <D::Value as crate::value::SiteValue>::TYPE_NAME,
                 got: "a parameter of another dimension",
             })?;
-        msg.intervention = Some(value);
+        msg.intervene(value);
         self.next.sample(msg)
     }
 }

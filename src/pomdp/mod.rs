@@ -39,4 +39,5 @@ pub use model::{
 };
 pub use planning::{PlanInfo, Planner};
 pub use stats::{Histogram, PairedDifference};
+pub(crate) use table::{Rows, StateIndex};
 pub use table::{TableBuilder, TablePomdp};

@@ -386,7 +386,7 @@ where
 
     fn transitions(&self, s: &S, a: usize, out: &mut Vec<Transition<S>>) {
         if let Some(r) = self.row_of(s, a) {
-            self.rows.transitions_into(r, out);
+            self.rows.transitions_map(r, Clone::clone, out);
         }
     }
 

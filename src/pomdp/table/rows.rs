@@ -124,9 +124,21 @@ impl<S, Z> Rows<S, Z> {
     }
 
     /// How many rows are closed.
-    #[cfg(test)]
+    #[inline]
     pub(crate) fn len(&self) -> usize {
         self.offsets.len() - 1
+    }
+
+    /// The first outcome of the first row that has one.
+    #[inline]
+    pub(crate) fn first(&self) -> Option<&RowOutcome<S, Z>> {
+        self.outcomes.first()
+    }
+
+    /// How many outcomes the rows hold in all.
+    #[inline]
+    pub(crate) fn outcome_count(&self) -> usize {
+        self.outcomes.len()
     }
 
     /// Row `r`.
@@ -154,8 +166,14 @@ impl<S, Z> Rows<S, Z> {
 
 impl<S: Clone + Eq, Z: Copy + Eq> Rows<S, Z> {
     /// Row `r` summed over the observation, appended to `out`: one transition per run of equal
-    /// successors (rows sorted by successor have one per successor), with the mean reward.
-    pub(crate) fn transitions_into(&self, r: usize, out: &mut Vec<Transition<S>>) {
+    /// successors (rows sorted by successor have one per successor), with the mean reward,
+    /// each successor as `state(next)`.
+    pub(crate) fn transitions_map<T>(
+        &self,
+        r: usize,
+        state: impl Fn(&S) -> T,
+        out: &mut Vec<Transition<T>>,
+    ) {
         let row = self.row(r);
         let mut k = 0;
         while k < row.len() {
@@ -171,7 +189,7 @@ impl<S: Clone + Eq, Z: Copy + Eq> Rows<S, Z> {
                 (p, pr / p)
             };
             out.push(Transition {
-                next: row[k].next.clone(),
+                next: state(&row[k].next),
                 prob,
                 reward,
                 terminal: row[k].terminal,
@@ -227,7 +245,7 @@ mod tests {
         assert!(rows.draw(1, &mut stream(1, 0, 0)).is_none());
         assert_eq!(rows.row(0)[2].cum, f64::INFINITY);
         let mut t = Vec::new();
-        rows.transitions_into(0, &mut t);
+        rows.transitions_map(0, Clone::clone, &mut t);
         let mean = (0.2 * 1.0 + 0.3 * 3.0) / 0.5;
         assert_eq!(
             t,
