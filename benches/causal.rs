@@ -15,7 +15,7 @@ use cardespot::causal::CausalStep;
 use cardespot::dist::Distribution;
 use cardespot::models::gridworld::{Grid, Pos, grid_problem, grid_step};
 use cardespot::pomdp::{Pomdp, Step};
-use cardespot::rng::{SiteRng, stream};
+use cardespot::rng::{Stream, stream};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use crossing::{Cell, Crossing, Move, Robot, crossing_problem};
 
@@ -26,7 +26,7 @@ const MOVES: [Move; 4] = [Move::East, Move::North, Move::South, Move::West];
 /// into the loop like the bridge's step is, so both are compiled alike; both loops keep the
 /// whole step (`black_box`), so neither can skip computing what the other computes.
 #[inline(always)]
-fn hand_step(c: &Crossing, s: &Robot, a: Move, rng: &mut SiteRng) -> Step<Robot, Cell> {
+fn hand_step(c: &Crossing, s: &Robot, a: Move, rng: &mut Stream) -> Step<Robot, Cell> {
     let gust = c.gust_given(s.gust).sample(rng);
     let dx = c.noise().sample(rng);
     let dy = c.noise().sample(rng);

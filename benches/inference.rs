@@ -8,7 +8,7 @@
 
 use std::hint::black_box;
 
-use cardespot::causal::Inference;
+use cardespot::causal::{CausalStep, Inference};
 use cardespot::infer::{ImportanceOptions, Record, importance_with};
 use cardespot::models::gridworld::{Action, Grid, Pos, grid_problem, grid_step};
 use cardespot::prelude::*;

@@ -5,7 +5,8 @@
 
 use std::hint::black_box;
 
-use cardespot::learn::{Grouped, MapConfig, Var, fit_map};
+use cardespot::learn::tape::Var;
+use cardespot::learn::{Grouped, MapConfig, fit_map};
 use cardespot::models::gridworld::Grid;
 use cardespot::models::gridworld::learning::{generate, grid_learner};
 use criterion::{Criterion, criterion_group, criterion_main};

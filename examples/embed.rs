@@ -22,7 +22,7 @@ use cardespot::planner::{
 };
 use cardespot::pomdp::{ParticleBelief, Planner, Pomdp, Step, ValuedAction, check_action};
 use cardespot::rand::{RngExt, SeedableRng};
-use cardespot::rng::SiteRng;
+use cardespot::rng::Stream;
 use cardespot::{Error, Result};
 use clap::Parser;
 
@@ -66,7 +66,7 @@ impl Pomdp for Corridor {
         0.95
     }
 
-    fn step(&self, s: &usize, a: usize, rng: &mut SiteRng) -> Result<Step<usize, bool>> {
+    fn step(&self, s: &usize, a: usize, rng: &mut Stream) -> Result<Step<usize, bool>> {
         check_action(self, a)?;
         if a == STOP {
             let reward = if *s == GOAL { 20.0 } else { -20.0 };
@@ -108,7 +108,7 @@ impl Pomdp for Corridor {
 
     /// Rollouts (both planners') head for the goal from the first state and stop there: a
     /// policy for a robot that knew where it was.
-    fn default_action(&self, states: &[usize], _rng: &mut SiteRng) -> Option<usize> {
+    fn default_action(&self, states: &[usize], _rng: &mut Stream) -> Option<usize> {
         let s = *states.first()?;
         Some(match s.cmp(&GOAL) {
             std::cmp::Ordering::Less => RIGHT,
@@ -128,12 +128,12 @@ impl Pomdp for Corridor {
 /// The host's world: its own state and its own random numbers.
 struct World {
     cell: usize,
-    rng: SiteRng,
+    rng: Stream,
 }
 
 impl World {
     fn new(seed: u64) -> Self {
-        let mut rng = SiteRng::seed_from_u64(seed);
+        let mut rng = Stream::seed_from_u64(seed);
         let cell = rng.random_range(0..CELLS);
         Self { cell, rng }
     }

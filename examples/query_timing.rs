@@ -26,6 +26,7 @@ use std::hint::black_box;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use cardespot::effects::Model;
 use cardespot::infer::{ImportanceOptions, Record, importance_with};
 use cardespot::models::gridworld::{Action, Grid, Pos, grid_step};
 use cardespot::prelude::*;

@@ -360,7 +360,7 @@ impl Error {
     /// ```
     /// use cardespot::effects::{Model, Sampler};
     /// use cardespot::prelude::*;
-    /// use cardespot::rng::SiteRng;
+    /// use cardespot::rng::Stream;
     /// use rand::SeedableRng;
     ///
     /// #[model]
@@ -370,7 +370,7 @@ impl Error {
     /// }
     ///
     /// let m = never().condition(values! { x => true });
-    /// let mut sampler = Sampler::<SiteRng, f64>::new(SiteRng::seed_from_u64(1), false);
+    /// let mut sampler = Sampler::<Stream, f64>::new(Stream::seed_from_u64(1), false);
     /// assert!(m.run(&mut sampler).unwrap_err().is_pruned());
     /// // A query weighs it zero: with no other execution, the evidence is impossible.
     /// assert!(matches!(m.importance(10, 0), Err(Error::ZeroEvidence { .. })));

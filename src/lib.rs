@@ -122,7 +122,7 @@ mod cast;
 pub mod causal;
 pub mod dist;
 pub mod effects;
-pub mod error;
+mod error;
 pub mod infer;
 pub mod learn;
 pub mod models;
@@ -184,15 +184,14 @@ macro_rules! param {
 /// ParamError>` for a constructor of your own), so it does not get in the way of
 /// `std::result::Result`.
 pub mod prelude {
-    pub use crate::causal::{CausalProblem, CausalStep};
+    pub use crate::causal::CausalProblem;
     pub use crate::dist::{
-        Bernoulli, Beta, Categorical, Delta, Dirichlet, Distribution, Gamma, MultivariateNormal,
-        Normal, Param, Simplex, Support, Uniform, UniformInt, try_array,
+        Bernoulli, Beta, Categorical, Delta, Dirichlet, Gamma, Normal, Support, Uniform, UniformInt,
     };
-    pub use crate::effects::{Assignment, Model, ModelExt, ModelInfo};
-    pub use crate::error::{Error, Result};
+    pub use crate::effects::{ModelExt, ModelInfo};
     pub use crate::infer::Infer;
     pub use crate::real::Real;
-    pub use crate::value::{Category, SiteValue, Value};
+    pub use crate::value::{Category, SiteValue};
     pub use crate::{Category, SiteValue, model, observe, param, sample, values};
+    pub use crate::{Error, Result};
 }

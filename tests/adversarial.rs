@@ -4,7 +4,9 @@
 
 use std::time::Duration;
 
+use cardespot::dist::Distribution;
 use cardespot::dist::{Categorical, Dirichlet, Simplex};
+use cardespot::effects::Assignment;
 use cardespot::infer::{
     EnumerateOptions, ImportanceOptions, Record, enumerate_with, importance_with,
 };
@@ -935,7 +937,7 @@ impl cardespot::pomdp::Pomdp for NoActions {
         &self,
         s: &Self::State,
         _a: usize,
-        _rng: &mut cardespot::rng::SiteRng,
+        _rng: &mut cardespot::rng::Stream,
     ) -> Result<cardespot::pomdp::Step<Self::State, bool>> {
         Ok(cardespot::pomdp::Step {
             next: *s,

@@ -243,7 +243,8 @@ mod planners {
 // Learner settings: refused, or a fit whose parameters are finite and in their support.
 
 mod learner {
-    use cardespot::learn::{AdamConfig, Dataset, MapConfig, Var, fit_map};
+    use cardespot::learn::tape::Var;
+    use cardespot::learn::{AdamConfig, Dataset, MapConfig, fit_map};
     use cardespot::prelude::*;
     use proptest::prelude::*;
     use proptest::test_runner::RngSeed;
@@ -411,6 +412,7 @@ mod queries {
 // replayed trace or a seeded run is one world, with or without evidence on top.
 
 mod combinators {
+    use cardespot::effects::Assignment;
     use cardespot::effects::Hide;
     use cardespot::prelude::*;
     use proptest::prelude::*;

@@ -4,10 +4,11 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use cardespot::effects::{Enumerator, Model, Sampler, Trace, TraceHandler};
+use cardespot::effects::handlers::TraceHandler;
+use cardespot::effects::{Enumerator, Model, Sampler, Trace};
 use cardespot::models::gridworld::{Action, Grid, Pos, grid_step};
 use cardespot::prelude::*;
-use cardespot::rng::SiteRng;
+use cardespot::rng::Stream;
 use rand::SeedableRng;
 
 struct Counting;
@@ -47,7 +48,7 @@ fn model_runs_under_handler_stacks_do_not_allocate() {
         .condition(values! { a => Action::Left })
         .block(&["drift"])
         .scale(0.5);
-    let mut sampler = Sampler::<SiteRng, f64>::new(SiteRng::seed_from_u64(1), true);
+    let mut sampler = Sampler::<Stream, f64>::new(Stream::seed_from_u64(1), true);
     let mut trace = Trace::with_capacity(8);
 
     // Warm up once (lazy statics, if any), then count.

@@ -7,6 +7,7 @@
 mod model;
 
 use cardespot::causal::{CausalProblem, CausalStep};
+use cardespot::effects::Model;
 use cardespot::planner::{
     Budget, DefaultPolicyLowerBound, Despot, DespotConfig, ModelPolicy, ModelUpperBound,
 };

@@ -11,7 +11,7 @@ use cardespot::planner::{
 use cardespot::pomdp::{
     BeliefUpdater, ExactUpdater, ParticleBelief, ParticleFilter, Pomdp, Step, ValuedAction,
 };
-use cardespot::rng::{SiteRng, stream};
+use cardespot::rng::{Stream, stream};
 
 fn config_error(cfg: DespotConfig) -> String {
     let e = Despot::<Tiger, _, _>::new(cfg, TrivialLowerBound, TrivialUpperBound).unwrap_err();
@@ -104,7 +104,7 @@ impl Pomdp for NanTiger {
         &self,
         s: &TigerState,
         a: usize,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> cardespot::Result<Step<TigerState, bool>> {
         let mut out = Tiger::default().step(s, a, rng)?;
         if a == Tiger::LISTEN {

@@ -6,7 +6,7 @@ use cardespot::planner::{
     TrivialLowerBound, TrivialUpperBound,
 };
 use cardespot::pomdp::{FinitePomdp, ParticleBelief, Pomdp, Step, Transition, ValuedAction};
-use cardespot::rng::SiteRng;
+use cardespot::rng::Stream;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use rand::RngExt;
@@ -46,12 +46,7 @@ impl Pomdp for Tabular {
     fn discount(&self) -> f64 {
         0.95
     }
-    fn step(
-        &self,
-        s: &usize,
-        a: usize,
-        rng: &mut SiteRng,
-    ) -> cardespot::Result<Step<usize, usize>> {
+    fn step(&self, s: &usize, a: usize, rng: &mut Stream) -> cardespot::Result<Step<usize, usize>> {
         let reward = self.reward[*s][a];
         if rng.random::<f64>() < self.term[*s][a] {
             return Ok(Step {

@@ -1,5 +1,6 @@
 //! Bad input gets a clear, typed error naming the site or parameter at fault.
 
+use cardespot::effects::Assignment;
 use cardespot::prelude::*;
 
 #[model]

@@ -6,6 +6,7 @@
 
 use cardespot::effects::EntryKind;
 use cardespot::prelude::*;
+use cardespot::value::Value;
 
 #[model]
 fn confounded() -> bool {

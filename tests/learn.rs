@@ -2,14 +2,17 @@
 //! accuracy, identifiability with U hidden, saving, and bad input.
 
 use cardespot::dist::{
-    Bernoulli, Beta, Categorical, Dirichlet, Distribution, Gamma, Normal, Simplex, Support, Uniform,
+    Bernoulli, Beta, Categorical, Dirichlet, Distribution, Gamma, MultivariateNormal, Normal,
+    Simplex, Support, Uniform,
 };
+use cardespot::effects::Assignment;
 use cardespot::learn::tape::{self, Var};
 use cardespot::learn::{AdamConfig, transform};
 use cardespot::learn::{Dataset, MapConfig, Params, WithParams, fit_map};
 use cardespot::models::gridworld::learning::{generate, grid_learner, true_params};
 use cardespot::models::gridworld::{Action, Grid};
 use cardespot::prelude::*;
+use cardespot::value::Value;
 use nalgebra::{Matrix2, Vector2};
 
 // The GridWorld experiment's scores, from the example that reports them.
@@ -841,7 +844,7 @@ fn the_learner_reports_its_steps_to_an_observer() {
         ..MapConfig::default()
     };
     let log = Log::default();
-    let fit = cardespot::learn::fit_map_observed(
+    let fit = cardespot::learn::fit_map_with_progress(
         &grid_learner::<Var>(&world, 0.5),
         &data.group(),
         &cfg,

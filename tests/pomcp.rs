@@ -20,7 +20,7 @@ use cardespot::pomdp::{
     BeliefUpdater, EvalConfig, ExactUpdater, ParticleBelief, Planner, PlannerSeeds, Pomdp,
     SimConfig, Step, Termination, ValuedAction, evaluate, run_episode,
 };
-use cardespot::rng::SiteRng;
+use cardespot::rng::Stream;
 use cardespot::{Error, Result};
 
 const C: f64 = 110.0;
@@ -329,7 +329,7 @@ impl Pomdp for LeftForSure {
     fn discount(&self) -> f64 {
         self.0.discount
     }
-    fn step(&self, s: &TigerState, a: usize, rng: &mut SiteRng) -> Result<Step<TigerState, bool>> {
+    fn step(&self, s: &TigerState, a: usize, rng: &mut Stream) -> Result<Step<TigerState, bool>> {
         self.0.step(s, a, rng)
     }
     fn weighted_step(
@@ -337,7 +337,7 @@ impl Pomdp for LeftForSure {
         s: &TigerState,
         a: usize,
         obs: bool,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Option<(TigerState, f64)>> {
         self.0.weighted_step(s, a, obs, rng)
     }
@@ -366,7 +366,7 @@ impl<P: Pomdp> BeliefUpdater<P> for KeepPrior {
         _a: usize,
         _obs: P::Obs,
         _step: usize,
-        _rng: &mut SiteRng,
+        _rng: &mut Stream,
     ) -> Result<()> {
         Ok(())
     }
@@ -428,7 +428,7 @@ impl Pomdp for NoOpenRight {
     fn discount(&self) -> f64 {
         self.0.discount
     }
-    fn step(&self, s: &TigerState, a: usize, rng: &mut SiteRng) -> Result<Step<TigerState, bool>> {
+    fn step(&self, s: &TigerState, a: usize, rng: &mut Stream) -> Result<Step<TigerState, bool>> {
         if a == Tiger::OPEN_RIGHT {
             return Err(Error::InvalidQuery("simulated an illegal action".into()));
         }
@@ -514,12 +514,7 @@ fn bad_settings_are_named() {
         fn discount(&self) -> f64 {
             0.95
         }
-        fn step(
-            &self,
-            s: &TigerState,
-            a: usize,
-            r: &mut SiteRng,
-        ) -> Result<Step<TigerState, bool>> {
+        fn step(&self, s: &TigerState, a: usize, r: &mut Stream) -> Result<Step<TigerState, bool>> {
             self.0.step(s, a, r)
         }
         fn initial_belief(&self) -> Vec<(TigerState, f64)> {

@@ -2,6 +2,8 @@
 //! pose (a cell and a heading), a user-defined odometry distribution over poses, and queries
 //! that condition on, intervene on and print poses — against the posterior worked by hand.
 
+use cardespot::dist::Distribution;
+use cardespot::effects::Assignment;
 use cardespot::prelude::*;
 use cardespot::rand::RngExt;
 

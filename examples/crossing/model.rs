@@ -11,6 +11,7 @@
 //! reports its 0.5 m cell, often one cell off.
 
 use cardespot::causal::{CausalProblem, CausalStep};
+use cardespot::dist::Distribution;
 use cardespot::prelude::*;
 use cardespot::rand::RngExt;
 

@@ -2,7 +2,8 @@
 
 use std::time::Instant;
 
-use cardespot::learn::{AdamConfig, Fit, MapConfig, Params, Var, fit_map};
+use cardespot::learn::tape::Var;
+use cardespot::learn::{AdamConfig, Fit, MapConfig, Params, fit_map};
 use cardespot::models::gridworld::Grid;
 use cardespot::models::gridworld::learning::{generate, grid_learner, true_params};
 use cardespot::prelude::*;

@@ -8,7 +8,7 @@ use crate::causal::sites::{Sites, resolve};
 use crate::causal::step::Spec;
 use crate::effects::{Handler, Sampler};
 use crate::error::{Error, Result};
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 use crate::value::Category;
 
 /// A run's outcome for problem `P`.
@@ -60,7 +60,7 @@ impl<P: Spec> Bridge<P> {
         s: &P::State,
         q: Query<P::Action>,
         obs_given: Option<P::Obs>,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<(Outcome<P>, f64)> {
         let mut sampler = Sampler::new(rng, false);
         let out = self.run(s, q, obs_given, &mut sampler)?;

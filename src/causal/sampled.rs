@@ -14,7 +14,7 @@ use crate::effects::base::survived;
 use crate::error::{Error, Result};
 use crate::pomdp::{Pomdp, Step, ValuedAction, check_action, draw_weighted};
 use crate::rng::keys::{CAUSAL_PROBE, CAUSAL_REFLEXES};
-use crate::rng::{SiteRng, stream};
+use crate::rng::{Stream, stream};
 
 /// The default number of runs a sampled observational or counterfactual step tries before it
 /// treats the action as never taken (see [`SampledPomdp::with_max_tries`]).
@@ -186,7 +186,7 @@ impl<P: Spec, Sem: Semantics> SampledPomdp<P, Sem> {
         s: &P::State,
         q: Query<P::Action>,
         obs_given: Option<P::Obs>,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Option<Outcome<P>>> {
         // `max_tries` ≥ 1 (`with_max_tries`); a run without evidence (an interventional step)
         // is accepted at the first.
@@ -242,7 +242,7 @@ impl<P: Spec, Sem: Semantics> SampledPomdp<P, Sem> {
     }
 
     /// Draws the reflex felt at `s`: the action site's value in an accepted unintervened run.
-    fn draw_reflex(&self, s: &P::State, rng: &mut SiteRng) -> Result<Option<P::Action>> {
+    fn draw_reflex(&self, s: &P::State, rng: &mut Stream) -> Result<Option<P::Action>> {
         let ran = self.accepted(s, Query::Free, None, rng)?;
         Ok(ran.and_then(|r| r.reflex))
     }
@@ -251,7 +251,7 @@ impl<P: Spec, Sem: Semantics> SampledPomdp<P, Sem> {
     /// `observe!` sites): P(A = r | its parents) of one run with the action conditioned on
     /// `r` when the run has no other evidence; otherwise whether the reflex of an accepted
     /// unintervened run is `r`.
-    fn reflex_likelihood(&self, s: &P::State, r: P::Action, rng: &mut SiteRng) -> Result<f64> {
+    fn reflex_likelihood(&self, s: &P::State, r: P::Action, rng: &mut Stream) -> Result<f64> {
         match survived(self.bridge.sample(s, Query::Condition(r), None, &mut *rng))? {
             Some((ran, ll)) if ll == ran.ll_action => return Ok(ll.exp()),
             Some(_) | None => {}
@@ -281,7 +281,7 @@ impl<P: Spec, Sem: Semantics> Pomdp for SampledPomdp<P, Sem> {
         &self,
         x: &Self::State,
         a: usize,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Step<Self::State, Self::Obs>> {
         check_action(self, a)?;
         let s = Sem::base(x);
@@ -325,7 +325,7 @@ impl<P: Spec, Sem: Semantics> Pomdp for SampledPomdp<P, Sem> {
         x: &Self::State,
         a: usize,
         obs: Self::Obs,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Option<(Self::State, f64)>> {
         check_action(self, a)?;
         let act = self.bridge.action(a)?;
@@ -379,7 +379,7 @@ impl<P: Spec, Sem: Semantics> Pomdp for SampledPomdp<P, Sem> {
 
     /// A start state, then (under counterfactual semantics) its reflex from an accepted run of
     /// the unintervened step.
-    fn initial_state(&self, rng: &mut SiteRng) -> Result<Self::State> {
+    fn initial_state(&self, rng: &mut Stream) -> Result<Self::State> {
         let state = draw_weighted(self.bridge.problem.initial(), rng)?;
         if !Sem::FEELS {
             return Ok(Sem::state(state, None));
@@ -412,7 +412,7 @@ impl<P: Spec, Sem: Semantics> Pomdp for SampledPomdp<P, Sem> {
         }
     }
 
-    fn default_action(&self, states: &[Self::State], _rng: &mut SiteRng) -> Option<usize> {
+    fn default_action(&self, states: &[Self::State], _rng: &mut Stream) -> Option<usize> {
         self.bridge.default_action(states.first().map(Sem::base))
     }
 

@@ -1,6 +1,8 @@
 //! The effect system: site addresses, the [`Handler`] trait, the message a site sends, the
-//! handlers (condition, intervene, replay, trace, block, scale, seed), the base runners
-//! (sampler, enumerator) and the [`Trace`].
+//! effects (condition, intervene, replay, trace, block, scale, seed) as model combinators, the
+//! base runners (sampler, enumerator) and the [`Trace`]. The effects' own types and their
+//! handlers, for authors of effects, are in [`handlers`]; the twin worlds of counterfactuals
+//! are built by one crate-private function (`twin`) that `infer` and `causal` share.
 //!
 //! # Semantics (as in Pyro)
 //!
@@ -54,6 +56,7 @@ mod block;
 mod condition;
 mod effect;
 mod handler;
+pub mod handlers;
 mod intervene;
 mod message;
 pub(crate) mod model;
@@ -67,17 +70,17 @@ pub(crate) mod visits;
 pub use addr::{Addr, AddrError, AddrKey, Graph, Index, SiteInfo, SiteKind};
 pub use assignment::Assignment;
 pub use base::{DEFAULT_MAX_SITES, Enumerator, Sampler};
-pub use block::{BlockHandler, Blocked, Hide};
-pub use condition::{Condition, ConditionHandler, Conditioned};
+pub use block::{Blocked, Hide};
+pub use condition::Conditioned;
 pub use effect::{Effect, With};
 pub use handler::Handler;
-pub use intervene::{Intervene, InterveneHandler, Intervened};
+pub use intervene::Intervened;
 pub use message::{Msg, ValueSource};
 pub use model::{Model, ModelInfo};
-pub use replay::{Replay, ReplayHandler, Replayed};
-pub use scale::{Scale, ScaleHandler, Scaled};
-pub use seed::{Seed, SeedHandler, Seeded};
-pub use trace::{EntryKind, Trace, TraceEntry, TraceHandler};
+pub use replay::Replayed;
+pub use scale::Scaled;
+pub use seed::Seeded;
+pub use trace::{EntryKind, Trace, TraceEntry};
 pub use visits::{VisitLog, Visits};
 
 /// The combinators that wrap a model in a handler; each returns a new model.

@@ -6,7 +6,7 @@ use crate::dist::Distribution;
 use crate::effects::{Effect, Handler, ModelInfo, Msg, ValueSource, VisitLog, With};
 use crate::error::Result;
 use crate::real::Real;
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// The `seed` effect: latent sites drawn from a generator re-seeded with `seed` at every run
 /// (Pyro's `seed`), so two runs give the same values.
@@ -28,7 +28,7 @@ impl<M: ModelInfo> Seeded<M> {
 
 /// The handler `Seeded` installs: it draws every latent value not yet set with its generator.
 pub struct SeedHandler<H> {
-    rng: SiteRng,
+    rng: Stream,
     next: H,
 }
 
@@ -36,7 +36,7 @@ impl<H> SeedHandler<H> {
     /// Draws from a generator seeded with `seed`.
     pub fn new(seed: u64, next: H) -> Self {
         SeedHandler {
-            rng: SiteRng::seed_from_u64(seed),
+            rng: Stream::seed_from_u64(seed),
             next,
         }
     }

@@ -1,6 +1,6 @@
 //! The twin-world run of a counterfactual: Pearl's abduction, action and prediction within one
 //! execution of a model. Every counterfactual in the crate runs through [`run_twin`]: the
-//! query `infer::Counterfactual`, and the causal bridge's counterfactual step, tabulated and
+//! query `infer::CounterfactualQuery`, and the causal bridge's counterfactual step, tabulated and
 //! sampled alike.
 //!
 //! 1. **Abduction**: the *factual* world runs with its own handlers (the evidence conditioned
@@ -15,7 +15,8 @@
 use smallvec::SmallVec;
 
 use crate::dist::Distribution;
-use crate::effects::{Addr, BlockHandler, Handler, Hide, Msg, SiteInfo, VisitLog};
+use crate::effects::handlers::BlockHandler;
+use crate::effects::{Addr, Handler, Hide, Msg, SiteInfo, VisitLog};
 use crate::error::{Error, Result};
 use crate::real::Real;
 use crate::value::{SiteValue, Value};

@@ -1,63 +1,62 @@
-//! Counterfactual queries: Pearl's abduction, action and prediction, by a twin-world model.
-//!
-//! "What would Y have been had we done X = x, given that we saw E = e?" is answered by running
-//! the model twice per execution, the two worlds sharing their exogenous values:
-//!
-//! 1. **Abduction**: the *factual* world runs with the evidence conditioned on; its weight is the
-//!    likelihood of the evidence, so the exogenous values it draws (or enumerates) follow their
-//!    posterior P(U | e).
-//! 2. **Action**: the *counterfactual* world runs with the intervention.
-//! 3. **Prediction**: in it, every exogenous site takes the factual world's value; the mechanisms
-//!    are re-run on them.
-//!
-//! The result is a model like any other, whose output is the counterfactual world's output and
-//! whose recorded sites are the counterfactual world's: run it with `enumerate` (exact, for
-//! finite models) or `importance`.
-//!
-//! # Which sites are exogenous
-//!
-//! By default, the sites of the static causal graph that have no parent among the other sites
-//! (those whose distribution mentions no other site, directly or through `let` bindings or
-//! enclosing branch conditions) — in GridWorldConfounded, `u` and `drift`. Declare another set
-//! with [`Counterfactual::with_exogenous`]. A non-exogenous site whose distribution is not a
-//! point mass carries noise of its own that the two worlds do not share: the counterfactual
-//! world draws it afresh. Make every source of noise an exogenous site (as an SCM does) for
-//! fully determined counterfactuals. An `observe!` site is evidence of the factual world; its
-//! counterpart in the counterfactual world is unobserved (drawn like any other site).
-//!
-//! ```
-//! use cardespot::prelude::*;
-//! use cardespot::infer::CounterfactualExt;
-//!
-//! /// X := U₁, Y := X xor U₂.
-//! #[model]
-//! fn xor() -> bool {
-//!     let u1 = sample!(Bernoulli::new(0.6)?);
-//!     let u2 = sample!(Bernoulli::new(0.3)?);
-//!     let x = sample!(Delta::new(u1));
-//!     let y = sample!(Delta::new(x ^ u2));
-//!     y
-//! }
-//!
-//! // Given Y = 1, had X been 0: Y would equal U₂, whose posterior given Y = 1 is
-//! // P(U₂=1 | Y=1) = 0.4·0.3 / (0.6·0.7 + 0.4·0.3).
-//! let q = xor().counterfactual(values! { y => true }, values! { x => false }).enumerate()?;
-//! assert!((q.probability(|y| *y) - 0.12 / 0.54).abs() < 1e-12);
-//! # Ok::<(), cardespot::Error>(())
-//! ```
+//! Counterfactual queries: Pearl's abduction, action and prediction, by a twin-world model
+//! ([`CounterfactualQuery`]).
 
+use crate::effects::handlers::{ConditionHandler, InterveneHandler};
 use crate::effects::twin::{World, run_twin};
 use crate::effects::visits::{Resolved, check_visited};
-use crate::effects::{
-    Assignment, ConditionHandler, Graph, Handler, InterveneHandler, Model, ModelInfo, SiteInfo,
-    VisitLog,
-};
+use crate::effects::{Assignment, Graph, Handler, Model, ModelInfo, SiteInfo, VisitLog};
 use crate::error::Result;
 use crate::real::Real;
 
-/// A counterfactual query as a model: see the [module documentation](crate::infer::counterfactual).
+/// A counterfactual query as a model.
+///
+/// "What would Y have been had we done X = x, given that we saw E = e?" is answered by running
+/// the model twice per execution, the two worlds sharing their exogenous values:
+///
+/// 1. **Abduction**: the *factual* world runs with the evidence conditioned on; its weight is the
+///    likelihood of the evidence, so the exogenous values it draws (or enumerates) follow their
+///    posterior P(U | e).
+/// 2. **Action**: the *counterfactual* world runs with the intervention.
+/// 3. **Prediction**: in it, every exogenous site takes the factual world's value; the mechanisms
+///    are re-run on them.
+///
+/// The result is a model like any other, whose output is the counterfactual world's output and
+/// whose recorded sites are the counterfactual world's: run it with `enumerate` (exact, for
+/// finite models) or `importance`.
+///
+/// # Which sites are exogenous
+///
+/// By default, the sites of the static causal graph that have no parent among the other sites
+/// (those whose distribution mentions no other site, directly or through `let` bindings or
+/// enclosing branch conditions) — in GridWorldConfounded, `u` and `drift`. Declare another set
+/// with [`CounterfactualQuery::with_exogenous`]. A non-exogenous site whose distribution is not a
+/// point mass carries noise of its own that the two worlds do not share: the counterfactual
+/// world draws it afresh. Make every source of noise an exogenous site (as an SCM does) for
+/// fully determined counterfactuals. An `observe!` site is evidence of the factual world; its
+/// counterpart in the counterfactual world is unobserved (drawn like any other site).
+///
+/// ```
+/// use cardespot::prelude::*;
+/// use cardespot::infer::CounterfactualExt;
+///
+/// /// X := U₁, Y := X xor U₂.
+/// #[model]
+/// fn xor() -> bool {
+///     let u1 = sample!(Bernoulli::new(0.6)?);
+///     let u2 = sample!(Bernoulli::new(0.3)?);
+///     let x = sample!(Delta::new(u1));
+///     let y = sample!(Delta::new(x ^ u2));
+///     y
+/// }
+///
+/// // Given Y = 1, had X been 0: Y would equal U₂, whose posterior given Y = 1 is
+/// // P(U₂=1 | Y=1) = 0.4·0.3 / (0.6·0.7 + 0.4·0.3).
+/// let q = xor().counterfactual(values! { y => true }, values! { x => false }).enumerate()?;
+/// assert!((q.probability(|y| *y) - 0.12 / 0.54).abs() < 1e-12);
+/// # Ok::<(), cardespot::Error>(())
+/// ```
 #[derive(Clone, Debug)]
-pub struct Counterfactual<M> {
+pub struct CounterfactualQuery<M> {
     model: M,
     evidence: Assignment,
     intervention: Assignment,
@@ -66,7 +65,7 @@ pub struct Counterfactual<M> {
     intervention_sites: Resolved,
 }
 
-impl<M: ModelInfo> Counterfactual<M> {
+impl<M: ModelInfo> CounterfactualQuery<M> {
     /// P(output of `model` under `intervention` | `evidence`), with the default exogenous sites.
     pub fn new(model: M, evidence: Assignment, intervention: Assignment) -> Self {
         let exogenous = model
@@ -77,7 +76,7 @@ impl<M: ModelInfo> Counterfactual<M> {
             .collect();
         let evidence_sites = Resolved::new(&evidence, model.graph());
         let intervention_sites = Resolved::new(&intervention, model.graph());
-        Counterfactual {
+        CounterfactualQuery {
             model,
             evidence,
             intervention,
@@ -118,7 +117,7 @@ impl<M: ModelInfo> Counterfactual<M> {
     }
 }
 
-impl<M: ModelInfo> ModelInfo for Counterfactual<M> {
+impl<M: ModelInfo> ModelInfo for CounterfactualQuery<M> {
     fn graph(&self) -> &'static Graph {
         self.model.graph()
     }
@@ -148,7 +147,7 @@ impl<M: ModelInfo> ModelInfo for Counterfactual<M> {
     }
 }
 
-impl<R: Real, M: Model<R>> Model<R> for Counterfactual<M> {
+impl<R: Real, M: Model<R>> Model<R> for CounterfactualQuery<M> {
     type Output = M::Output;
 
     fn run<H: Handler<R>>(&self, handler: &mut H) -> Result<M::Output> {
@@ -167,7 +166,7 @@ impl<R: Real, M: Model<R>> Model<R> for Counterfactual<M> {
 }
 
 /// The factual world of a counterfactual query: the model with its evidence conditioned on.
-struct Factual<'c, M>(&'c Counterfactual<M>);
+struct Factual<'c, M>(&'c CounterfactualQuery<M>);
 
 impl<R: Real, M: Model<R>> World<R> for Factual<'_, M> {
     type Output = M::Output;
@@ -182,7 +181,7 @@ impl<R: Real, M: Model<R>> World<R> for Factual<'_, M> {
 }
 
 /// The counterfactual world of a counterfactual query: the model with its intervention.
-struct Acted<'c, M>(&'c Counterfactual<M>);
+struct Acted<'c, M>(&'c CounterfactualQuery<M>);
 
 impl<R: Real, M: Model<R>> World<R> for Acted<'_, M> {
     type Output = M::Output;
@@ -200,13 +199,13 @@ impl<R: Real, M: Model<R>> World<R> for Acted<'_, M> {
 /// The counterfactual query as a method on every model.
 pub trait CounterfactualExt: ModelInfo + Sized {
     /// "The output had `intervention` been done, given `evidence`": a model to run with
-    /// `enumerate` or `importance` (see [`Counterfactual`]).
+    /// `enumerate` or `importance` (see [`CounterfactualQuery`]).
     fn counterfactual(
         self,
         evidence: Assignment,
         intervention: Assignment,
-    ) -> Counterfactual<Self> {
-        Counterfactual::new(self, evidence, intervention)
+    ) -> CounterfactualQuery<Self> {
+        CounterfactualQuery::new(self, evidence, intervention)
     }
 }
 

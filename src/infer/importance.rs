@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::infer::Table;
 use crate::infer::limits::{DEFAULT_QUERY_MEMORY, RECORD_BYTES, check_memory, record_range};
 use crate::infer::weighted::{Record, Weighted, ZeroSites, run_recorded};
-use crate::rng::{SiteRng, derive_seed};
+use crate::rng::{Stream, derive_seed};
 use crate::value::{IntoValue, SiteValue};
 
 /// A probability or expectation estimated by sampling, with its standard error.
@@ -63,7 +63,7 @@ impl Default for ImportanceOptions {
 
 /// Weighted particles from likelihood weighting.
 #[derive(Clone, Debug)]
-pub struct Particles<O> {
+pub struct Importance<O> {
     inner: Weighted<O>,
     log_weights: Vec<f64>,
     log_evidence: f64,
@@ -79,7 +79,7 @@ pub fn importance<M: Model<f64>>(
     model: &M,
     particles: usize,
     seed: u64,
-) -> Result<Particles<M::Output>> {
+) -> Result<Importance<M::Output>> {
     importance_with(
         model,
         ImportanceOptions {
@@ -97,7 +97,7 @@ pub fn importance<M: Model<f64>>(
 pub fn importance_with<M: Model<f64>>(
     model: &M,
     opts: ImportanceOptions,
-) -> Result<Particles<M::Output>> {
+) -> Result<Importance<M::Output>> {
     if opts.particles == 0 {
         return Err(Error::InvalidQuery(
             "importance sampling needs at least one particle".into(),
@@ -128,8 +128,8 @@ pub fn importance_with<M: Model<f64>>(
         "use fewer particles, record fewer sites (Record::Only or Record::Nothing), or raise \
          memory_limit",
     )?;
-    let mut sampler = Sampler::<SiteRng, f64>::new(
-        SiteRng::seed_from_u64(derive_seed(opts.seed, crate::rng::keys::IMPORTANCE, 0)),
+    let mut sampler = Sampler::<Stream, f64>::new(
+        Stream::seed_from_u64(derive_seed(opts.seed, crate::rng::keys::IMPORTANCE, 0)),
         false,
     );
     sampler.visited.max = opts.max_sites;
@@ -188,7 +188,7 @@ pub fn importance_with<M: Model<f64>>(
     let inner = Weighted::new(model.graph(), outputs, &log_w, records, ranges);
     // Pruned particles have weight zero: they count in n but carry no output.
     let log_evidence = inner.log_total - (n as f64).ln();
-    Ok(Particles {
+    Ok(Importance {
         inner,
         log_weights: log_w,
         log_evidence,
@@ -196,7 +196,7 @@ pub fn importance_with<M: Model<f64>>(
     })
 }
 
-impl<O> Particles<O> {
+impl<O> Importance<O> {
     /// The number of particles drawn (including those of weight zero).
     pub fn len(&self) -> usize {
         self.n
@@ -226,7 +226,7 @@ impl<O> Particles<O> {
         self.log_evidence
     }
 
-    /// The standard error of [`Particles::log_evidence`] (delta method: the relative standard
+    /// The standard error of [`Importance::log_evidence`] (delta method: the relative standard
     /// error of the mean weight).
     pub fn log_evidence_se(&self) -> f64 {
         let n = self.n as f64;
@@ -278,7 +278,7 @@ impl<O> Particles<O> {
     /// The estimated marginal of a site as typed values.
     ///
     /// # Errors
-    /// As [`Particles::marginal`], and [`Error::WrongType`].
+    /// As [`Importance::marginal`], and [`Error::WrongType`].
     pub fn marginal_of<T: SiteValue>(&self, addr: &str) -> Result<Vec<(T, f64)>> {
         self.inner.marginal_typed(addr)
     }
@@ -286,7 +286,7 @@ impl<O> Particles<O> {
     /// The estimated P(site = value | evidence).
     ///
     /// # Errors
-    /// As [`Particles::marginal`], and [`Error::WrongType`].
+    /// As [`Importance::marginal`], and [`Error::WrongType`].
     pub fn site_probability(&self, addr: &str, value: impl IntoValue) -> Result<Estimate> {
         self.inner
             .site_probability(addr, value)
@@ -297,14 +297,14 @@ impl<O> Particles<O> {
     }
 }
 
-impl<O: Ord + Clone> Particles<O> {
+impl<O: Ord + Clone> Importance<O> {
     /// The estimated distribution of the output: (output, probability, standard error).
     pub fn distribution(&self) -> Vec<(O, f64, f64)> {
         self.inner.distribution()
     }
 }
 
-impl<O: Ord + Clone + Debug> Particles<O> {
+impl<O: Ord + Clone + Debug> Importance<O> {
     /// The estimated distribution of the output as a table with standard errors.
     pub fn output_table(&self) -> Table {
         self.inner.output_table(true)

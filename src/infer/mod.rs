@@ -4,25 +4,26 @@
 //! Every runner checks the names its handlers use before the query and that each was visited
 //! after it; a random runner's result is a function of its seed alone.
 
-pub mod counterfactual;
+mod counterfactual;
 mod exact;
 mod importance;
 mod limits;
 mod table;
 mod weighted;
 
-pub use counterfactual::{Counterfactual, CounterfactualExt};
+pub use counterfactual::{CounterfactualExt, CounterfactualQuery};
 pub use exact::{EnumerateOptions, Exact, enumerate, enumerate_with};
-pub use importance::{Estimate, ImportanceOptions, Particles, importance, importance_with};
+pub use importance::{Estimate, Importance, ImportanceOptions, importance, importance_with};
 pub use limits::DEFAULT_QUERY_MEMORY;
 pub use table::{Row, Table};
 pub use weighted::Record;
 
 use rand::SeedableRng;
 
-use crate::effects::{Model, ModelInfo, Sampler, Trace, TraceHandler, VisitLog, Visits};
+use crate::effects::handlers::TraceHandler;
+use crate::effects::{Model, ModelInfo, Sampler, Trace, VisitLog, Visits};
 use crate::error::{Error, Result};
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// Runs `model` once with a seeded generator, recording every site.
 ///
@@ -31,7 +32,7 @@ use crate::rng::SiteRng;
 pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> {
     let query = Query::begin(model)?;
     let mut trace = Trace::new();
-    let mut sampler = Sampler::<SiteRng, f64>::new(SiteRng::seed_from_u64(seed), true);
+    let mut sampler = Sampler::<Stream, f64>::new(Stream::seed_from_u64(seed), true);
     let out = {
         let mut h = TraceHandler::new(&mut trace, &mut sampler);
         model.run_in(query.next_run(), &mut h)
@@ -119,7 +120,7 @@ pub trait Infer: Model<f64> + Sized {
     ///
     /// # Errors
     /// See [`importance()`].
-    fn importance(&self, particles: usize, seed: u64) -> Result<Particles<Self::Output>> {
+    fn importance(&self, particles: usize, seed: u64) -> Result<Importance<Self::Output>> {
         importance(self, particles, seed)
     }
 

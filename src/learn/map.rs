@@ -17,10 +17,9 @@ use rand::RngExt;
 use smallvec::SmallVec;
 
 use crate::dist::{Distribution, Support};
+use crate::effects::handlers::ConditionHandler;
 use crate::effects::visits::{Resolved, check_visited};
-use crate::effects::{
-    Addr, ConditionHandler, Enumerator, Handler, Index, Model, Msg, SiteInfo, SiteKind, Visits,
-};
+use crate::effects::{Addr, Enumerator, Handler, Index, Model, Msg, SiteInfo, SiteKind, Visits};
 use crate::error::{Error, Result};
 use crate::infer::Query;
 use crate::learn::adam::{Adam, AdamConfig};
@@ -275,7 +274,7 @@ fn record_log_lik<M: Model<Var>>(
 ///   a negative or non-finite `rel_tol`).
 pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Result<Fit> {
     let progress = crate::progress::terminal_or_quiet(cfg.progress, "learning");
-    fit_map_observed(model, data, cfg, &*progress)
+    fit_map_with_progress(model, data, cfg, &*progress)
 }
 
 /// [`fit_map`] reporting its steps (and the loss every 50 steps) to `progress` instead of the
@@ -283,7 +282,7 @@ pub fn fit_map<M: Model<Var>>(model: &M, data: &Grouped, cfg: &MapConfig) -> Res
 ///
 /// # Errors
 /// As [`fit_map`].
-pub fn fit_map_observed<M: Model<Var>>(
+pub fn fit_map_with_progress<M: Model<Var>>(
     model: &M,
     data: &Grouped,
     cfg: &MapConfig,

@@ -7,7 +7,8 @@
 //!
 //! ```
 //! use cardespot::prelude::*;
-//! use cardespot::learn::{fit_map, Dataset, MapConfig, Var};
+//! use cardespot::learn::{fit_map, Dataset, MapConfig};
+//! use cardespot::learn::tape::Var;
 //!
 //! /// A coin with a Beta(2, 2) prior on its bias.
 //! #[model]
@@ -37,6 +38,5 @@ pub mod transform;
 
 pub use adam::{Adam, AdamConfig};
 pub use data::{Dataset, Grouped};
-pub use map::{Fit, MAX_STEPS, MapConfig, fit_map, fit_map_observed};
-pub use params::{FittedParam, ParamValues, ParamValuesHandler, Params, SupportKind, WithParams};
-pub use tape::Var;
+pub use map::{Fit, MAX_STEPS, MapConfig, fit_map, fit_map_with_progress};
+pub use params::{FittedParam, ParamValues, Params, SupportKind, WithParams};

@@ -30,7 +30,7 @@ use crate::planner::{BoundCtx, LowerBound};
 use crate::pomdp::{
     FinitePomdp, Pomdp, Step, Transition, ValuedAction, check_action, weigh_by_obs_prob,
 };
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// A RockSample state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -289,7 +289,7 @@ impl Pomdp for RockSample {
     }
 
     #[inline]
-    fn step(&self, s: &RsState, a: usize, rng: &mut SiteRng) -> Result<Step<RsState, RsObs>> {
+    fn step(&self, s: &RsState, a: usize, rng: &mut Stream) -> Result<Step<RsState, RsObs>> {
         check_action(self, a)?;
         let (next, reward, terminal) = self.advance(s, a);
         let obs = if a > Self::SAMPLE {
@@ -317,7 +317,7 @@ impl Pomdp for RockSample {
         s: &RsState,
         a: usize,
         obs: RsObs,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Option<(RsState, f64)>> {
         weigh_by_obs_prob(self, s, a, obs, rng)
     }

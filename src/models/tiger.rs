@@ -13,7 +13,7 @@ use crate::pomdp::{
     ExplicitPomdp, FinitePomdp, JointOutcome, Pomdp, Step, Transition, ValuedAction, check_action,
     weigh_by_obs_prob,
 };
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// Where the tiger is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -74,7 +74,7 @@ impl Pomdp for Tiger {
         self.discount
     }
 
-    fn step(&self, s: &TigerState, a: usize, rng: &mut SiteRng) -> Result<Step<TigerState, bool>> {
+    fn step(&self, s: &TigerState, a: usize, rng: &mut Stream) -> Result<Step<TigerState, bool>> {
         check_action(self, a)?;
         let reward = self.reward(*s, a);
         if a != Self::LISTEN {
@@ -100,7 +100,7 @@ impl Pomdp for Tiger {
         s: &TigerState,
         a: usize,
         obs: bool,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Option<(TigerState, f64)>> {
         weigh_by_obs_prob(self, s, a, obs, rng)
     }

@@ -12,7 +12,7 @@
 
 use rand::SeedableRng;
 
-use crate::rng::{SiteRng, derive_seed_from_prefix, seed_prefix};
+use crate::rng::{Stream, derive_seed_from_prefix, seed_prefix};
 
 /// The most memory the table of one search's streams takes (16 MiB); deeper streams are
 /// derived when used.
@@ -36,18 +36,18 @@ pub(crate) struct ScenarioStreams {
 /// two lines).
 #[derive(Debug, Clone)]
 #[repr(align(32))]
-struct Aligned(SiteRng);
+struct Aligned(Stream);
 
 impl ScenarioStreams {
     /// The depths of `k` scenarios searched to `depth` that the table holds.
     fn table_depth(k: usize, depth: usize) -> usize {
-        let per_depth = k.max(1).saturating_mul(std::mem::size_of::<SiteRng>());
+        let per_depth = k.max(1).saturating_mul(std::mem::size_of::<Stream>());
         depth.min(TABLE_BYTES / per_depth)
     }
 
     /// The bytes a search of `k` scenarios to depth `depth` sets aside for its streams.
     pub(crate) fn bytes(k: usize, depth: usize) -> f64 {
-        let table = Self::table_depth(k, depth) * std::mem::size_of::<SiteRng>();
+        let table = Self::table_depth(k, depth) * std::mem::size_of::<Stream>();
         k as f64 * (std::mem::size_of::<u64>() + table) as f64
     }
 
@@ -64,14 +64,14 @@ impl ScenarioStreams {
             .extend((0..self.table_depth as u64).flat_map(|d| {
                 prefixes
                     .iter()
-                    .map(move |&p| Aligned(SiteRng::seed_from_u64(derive_seed_from_prefix(p, d))))
+                    .map(move |&p| Aligned(Stream::seed_from_u64(derive_seed_from_prefix(p, d))))
             }));
     }
 
     /// The stream of `scenario` at `depth`: `stream(seed, scenario, depth)`. Inlined into the
     /// planner's loops (a copy from the table); streams past the table are derived out of line.
     #[inline(always)]
-    pub(crate) fn get(&self, scenario: u32, depth: usize) -> SiteRng {
+    pub(crate) fn get(&self, scenario: u32, depth: usize) -> Stream {
         let i = scenario as usize;
         let k = self.prefixes.len();
         if depth < self.table_depth && i < k {
@@ -83,13 +83,13 @@ impl ScenarioStreams {
 
     /// A stream past the table, derived from the scenario's prefix.
     #[inline(never)]
-    fn derive(&self, scenario: u32, depth: usize) -> SiteRng {
+    fn derive(&self, scenario: u32, depth: usize) -> Stream {
         let i = scenario as usize;
         let prefix = match self.prefixes.get(i) {
             Some(p) => *p,
             None => seed_prefix(self.seed, u64::from(scenario)),
         };
-        SiteRng::seed_from_u64(derive_seed_from_prefix(prefix, depth as u64))
+        Stream::seed_from_u64(derive_seed_from_prefix(prefix, depth as u64))
     }
 }
 
@@ -123,7 +123,7 @@ mod tests {
         assert!(ScenarioStreams::bytes(500, 10_000_000) <= (TABLE_BYTES + 500 * 8) as f64);
         let mut s = ScenarioStreams::default();
         s.prepare(1, 3_000_000, 90);
-        assert!(s.table.len() * std::mem::size_of::<SiteRng>() <= TABLE_BYTES);
+        assert!(s.table.len() * std::mem::size_of::<Stream>() <= TABLE_BYTES);
         assert_eq!(
             s.get(2_999_999, 89).next_u64(),
             stream(1, 2_999_999, 89).next_u64()

@@ -6,7 +6,7 @@ use std::hash::Hash;
 use crate::error::{Error, Result};
 use crate::planner::group::Grouper;
 use crate::pomdp::{Pomdp, Step};
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// One step of the model, with a non-finite reward turned into [`Error::NonFiniteReward`]
 /// naming the action and depth.
@@ -15,7 +15,7 @@ pub(crate) fn checked_step<P: Pomdp>(
     model: &P,
     s: &P::State,
     a: usize,
-    rng: &mut SiteRng,
+    rng: &mut Stream,
     depth: usize,
 ) -> Result<Step<P::State, P::Obs>> {
     let out = model.step(s, a, rng)?;
@@ -70,7 +70,7 @@ impl<S: Clone, O: Copy + Eq + Hash> ParticleStepper<S, O> {
         ids: &[u32],
         a: usize,
         depth: usize,
-        stream: impl Fn(u32) -> SiteRng,
+        stream: impl Fn(u32) -> Stream,
     ) -> Result<f64>
     where
         P: Pomdp<State = S, Obs = O>,

@@ -24,7 +24,7 @@ use rand::RngExt;
 use crate::error::{Error, Result};
 use crate::pomdp::finite::{FinitePomdp, Transition};
 use crate::pomdp::model::{Pomdp, check_action};
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// A belief as weighted particles; the weights are normalised to sum to 1.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,7 +114,7 @@ impl<S: Clone> ParticleBelief<S> {
     }
 
     /// One state drawn with probability equal to its weight.
-    pub fn draw(&self, rng: &mut SiteRng) -> &S {
+    pub fn draw(&self, rng: &mut Stream) -> &S {
         let mut u = rng.random::<f64>();
         for (s, w) in self.states.iter().zip(&self.weights) {
             if u < *w {
@@ -146,7 +146,7 @@ impl<S: Clone> ParticleBelief<S> {
 
     /// Draws `n` states by systematic (low-variance) resampling into `out` (cleared first):
     /// one uniform offset in [0, 1/n), then steps of 1/n through the cumulative weights.
-    pub fn systematic_sample_into(&self, n: usize, rng: &mut SiteRng, out: &mut Vec<S>) {
+    pub fn systematic_sample_into(&self, n: usize, rng: &mut Stream, out: &mut Vec<S>) {
         out.clear();
         if n == 0 {
             return;
@@ -181,7 +181,7 @@ pub trait BeliefUpdater<P: Pomdp> {
         a: usize,
         obs: P::Obs,
         step: usize,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<()>;
 }
 
@@ -209,7 +209,7 @@ impl<P: FinitePomdp> BeliefUpdater<P> for ExactUpdater {
         a: usize,
         obs: P::Obs,
         step: usize,
-        _rng: &mut SiteRng,
+        _rng: &mut Stream,
     ) -> Result<()> {
         check_action(model, a)?;
         let n = model.num_states();
@@ -310,7 +310,7 @@ impl<P: Pomdp> BeliefUpdater<P> for ParticleFilter {
         a: usize,
         obs: P::Obs,
         step: usize,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<()> {
         check_action(model, a)?;
         if self.n == 0 {

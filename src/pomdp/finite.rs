@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::pomdp::model::Pomdp;
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// A [`Pomdp`] whose states can be enumerated: this allows exact Bayes belief updates
 /// ([`ExactUpdater`](crate::pomdp::ExactUpdater)) and exact MDP value iteration
@@ -63,7 +63,7 @@ pub fn weigh_by_obs_prob<P: FinitePomdp>(
     s: &P::State,
     a: usize,
     obs: P::Obs,
-    rng: &mut SiteRng,
+    rng: &mut Stream,
 ) -> Result<Option<(P::State, f64)>> {
     let out = model.step(s, a, rng)?;
     if out.terminal {

@@ -6,7 +6,7 @@ use std::hash::Hash;
 use rand::RngExt;
 
 use crate::error::{Error, Result};
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// The outcome of one simulated step.
 #[derive(Debug, Clone, PartialEq)]
@@ -81,7 +81,7 @@ pub trait Pomdp: Sync {
         &self,
         s: &Self::State,
         a: usize,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Step<Self::State, Self::Obs>>;
 
     /// A particle filter's move: steps `s` with `a` and weighs the successor by the likelihood
@@ -100,7 +100,7 @@ pub trait Pomdp: Sync {
         s: &Self::State,
         a: usize,
         obs: Self::Obs,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Option<(Self::State, f64)>> {
         let out = self.step(s, a, rng)?;
         if out.terminal {
@@ -127,7 +127,7 @@ pub trait Pomdp: Sync {
     /// # Errors
     /// [`Error::InvalidBelief`] when the initial belief is empty or its weights are not
     /// finite, non-negative and of positive sum.
-    fn initial_state(&self, rng: &mut SiteRng) -> Result<Self::State> {
+    fn initial_state(&self, rng: &mut Stream) -> Result<Self::State> {
         draw_weighted(&self.initial_belief(), rng)
     }
 
@@ -142,7 +142,7 @@ pub trait Pomdp: Sync {
     /// Hook: the model's own rollout (default) policy for a set of particles at one node, or
     /// `None` to let the caller choose (a uniformly random action). Used by
     /// [`ModelPolicy`](crate::planner::ModelPolicy).
-    fn default_action(&self, states: &[Self::State], rng: &mut SiteRng) -> Option<usize> {
+    fn default_action(&self, states: &[Self::State], rng: &mut Stream) -> Option<usize> {
         let _ = (states, rng);
         None
     }
@@ -175,7 +175,7 @@ pub trait Pomdp: Sync {
 /// # Errors
 /// [`Error::InvalidBelief`] when `weighted` is empty or its weights are not finite,
 /// non-negative and of positive sum.
-pub fn draw_weighted<S: Clone>(weighted: &[(S, f64)], rng: &mut SiteRng) -> Result<S> {
+pub fn draw_weighted<S: Clone>(weighted: &[(S, f64)], rng: &mut Stream) -> Result<S> {
     let total: f64 = weighted.iter().map(|(_, w)| w).sum();
     if weighted.iter().any(|(_, w)| !(w.is_finite() && *w >= 0.0)) || total.is_nan() || total <= 0.0
     {

@@ -10,8 +10,10 @@ use rand::SeedableRng;
 pub(crate) mod keys;
 pub(crate) mod unit_bits;
 
-/// The generator used for sampling sites.
-pub type SiteRng = rand::rngs::Xoshiro256PlusPlus;
+/// The crate's random generator, Xoshiro256++: every random stream of the library (a DESPOT
+/// scenario's at one depth, an importance query's, an episode's world) is one, seeded by
+/// [`stream`].
+pub type Stream = rand::rngs::Xoshiro256PlusPlus;
 
 /// SplitMix64's finaliser: a bijective mix of 64 bits.
 #[inline]
@@ -54,8 +56,8 @@ pub fn derive_seed_from_prefix(prefix: u64, b: u64) -> u64 {
 
 /// A generator for stream `(a, b)` of `seed`.
 #[inline]
-pub fn stream(seed: u64, a: u64, b: u64) -> SiteRng {
-    SiteRng::seed_from_u64(derive_seed(seed, a, b))
+pub fn stream(seed: u64, a: u64, b: u64) -> Stream {
+    Stream::seed_from_u64(derive_seed(seed, a, b))
 }
 
 /// A hash of `value` that is the same on every platform and in every run (FNV-1a over the

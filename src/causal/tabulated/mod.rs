@@ -24,7 +24,7 @@ use crate::error::{Error, Result};
 use crate::pomdp::{
     BeliefUpdater, ExactUpdater, JointOutcome, ParticleBelief, Rows, StateIndex, ValuedAction,
 };
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 use crate::value::Category;
 
 /// How the tables of a [`TabulatedPomdp`] are computed.
@@ -242,7 +242,7 @@ where
     }
 
     /// Draws the reflex felt at the state of index `i` with one uniform of `rng`.
-    fn draw_reflex(&self, i: usize, rng: &mut SiteRng) -> Option<P::Action> {
+    fn draw_reflex(&self, i: usize, rng: &mut Stream) -> Option<P::Action> {
         let cum = self.reflex_cum_of(i);
         let total = cum.last().copied().unwrap_or(1.0);
         let u = rng.random::<f64>() * total;

@@ -12,7 +12,7 @@ use crate::pomdp::{
     ExplicitPomdp, FinitePomdp, JointOutcome, Pomdp, Step, Transition, ValuedAction, check_action,
     weigh_by_obs_prob,
 };
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 use crate::value::Category;
 
 /// A planner state for problem `P` under `Sem`.
@@ -94,7 +94,7 @@ where
         &self,
         x: &Self::State,
         a: usize,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Step<Self::State, Self::Obs>> {
         check_action(self, a)?;
         let r = self.row_for_step(x, a)?;
@@ -125,7 +125,7 @@ where
         x: &Self::State,
         a: usize,
         obs: Self::Obs,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Option<(Self::State, f64)>> {
         weigh_by_obs_prob(self, x, a, obs, rng)
     }
@@ -162,7 +162,7 @@ where
         self.best_worst
     }
 
-    fn default_action(&self, states: &[Self::State], _rng: &mut SiteRng) -> Option<usize> {
+    fn default_action(&self, states: &[Self::State], _rng: &mut Stream) -> Option<usize> {
         self.bridge.default_action(states.first().map(Sem::base))
     }
 

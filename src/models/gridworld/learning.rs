@@ -103,7 +103,7 @@ pub fn generate(world: &Grid, n: usize, uc_share: f64, seed: u64) -> Result<Data
         trace.clear();
         sampler.reset();
         {
-            let mut h = crate::effects::TraceHandler::new(&mut trace, &mut sampler);
+            let mut h = crate::effects::handlers::TraceHandler::new(&mut trace, &mut sampler);
             crate::effects::Model::run(&grid_step(world, s), &mut h)?;
         }
         sampler.check_sites()?;

@@ -14,7 +14,7 @@ use smallvec::SmallVec;
 
 use crate::error::{Error, Result};
 use crate::pomdp::Transition;
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 use crate::rng::unit_bits::{above_threshold, top_bits};
 
 use super::TagState;
@@ -308,7 +308,7 @@ impl Floor {
     /// step ended the episode (a tag on the opponent's cell, which leaves the state as it is
     /// and draws nothing; otherwise one uniform from `rng` moves the opponent).
     #[inline(always)]
-    pub fn tag_step(&self, s: &TagState, a: usize, rng: &mut SiteRng) -> (TagState, f64, bool) {
+    pub fn tag_step(&self, s: &TagState, a: usize, rng: &mut Stream) -> (TagState, f64, bool) {
         let reward = Self::tag_reward(s, a);
         if a == TAG && s.rob == s.opp {
             return (*s, reward, true);

@@ -30,7 +30,7 @@ use crate::pomdp::{
     FinitePomdp, Pomdp, Step, Transition, ValuedAction, check_action, weigh_by_obs_prob,
 };
 use crate::real::erfc;
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// The default floor: 7 rows of 11 cells with 8 obstacles (drawn once, uniformly, and fixed
 /// here so that results can be compared), rows from y = 0 upwards.
@@ -273,7 +273,7 @@ impl LaserTag {
     /// rule), as the count of the thresholds at or below the draw. One 64-bit draw gives two
     /// beams their 32-bit uniforms.
     #[inline]
-    fn draw_readings(&self, i: usize, rng: &mut SiteRng) -> u64 {
+    fn draw_readings(&self, i: usize, rng: &mut Stream) -> u64 {
         let mut obs = 0u64;
         let mut bits = 0u64;
         for (beam, &code) in self.beams[i].iter().enumerate() {
@@ -379,7 +379,7 @@ impl Pomdp for LaserTag {
     }
 
     #[inline]
-    fn step(&self, s: &TagState, a: usize, rng: &mut SiteRng) -> Result<Step<TagState, u64>> {
+    fn step(&self, s: &TagState, a: usize, rng: &mut Stream) -> Result<Step<TagState, u64>> {
         check_action(self, a)?;
         self.index_of(s)?;
         // A tag leaves the robot on the opponent's cell: `SAME`, with no readings drawn.
@@ -403,7 +403,7 @@ impl Pomdp for LaserTag {
         s: &TagState,
         a: usize,
         obs: u64,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
     ) -> Result<Option<(TagState, f64)>> {
         weigh_by_obs_prob(self, s, a, obs, rng)
     }

@@ -83,7 +83,7 @@ use crate::planner::{
 use crate::pomdp::{
     FinitePomdp, MdpSolution, Pomdp, Step, Transition, ValuedAction, check_action, solve_mdp,
 };
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// The floor plan, rows from y = 0 upwards.
 const MAP: [&str; 5] = [
@@ -202,7 +202,7 @@ impl Pomdp for Tag {
     }
 
     #[inline]
-    fn step(&self, s: &TagState, a: usize, rng: &mut SiteRng) -> Result<Step<TagState, u8>> {
+    fn step(&self, s: &TagState, a: usize, rng: &mut Stream) -> Result<Step<TagState, u8>> {
         check_action(self, a)?;
         self.index_of(s)?;
         let (next, reward, terminal) = self.floor.tag_step(s, a, rng);

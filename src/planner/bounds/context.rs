@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::planner::scenarios::ScenarioStreams;
-use crate::rng::{SiteRng, derive_seed, stream};
+use crate::rng::{Stream, derive_seed, stream};
 
 /// The seed of the policy streams of a search seeded `seed`.
 #[inline]
@@ -143,7 +143,7 @@ impl BoundCtx<'_> {
     /// depth)`: the one every step of that scenario at that depth uses, in the tree and in
     /// rollouts alike.
     #[inline(always)]
-    pub fn stream(&self, scenario: u32, depth: usize) -> SiteRng {
+    pub fn stream(&self, scenario: u32, depth: usize) -> Stream {
         match self.search.streams {
             Some(s) => s.get(scenario, depth),
             None => stream(self.search.seed, u64::from(scenario), depth as u64),
@@ -152,7 +152,7 @@ impl BoundCtx<'_> {
 
     /// A stream for a policy's own choices at a node (keyed by its first scenario).
     #[inline]
-    pub fn policy_stream(&self, scenario: u32, depth: usize) -> SiteRng {
+    pub fn policy_stream(&self, scenario: u32, depth: usize) -> Stream {
         let seed = match self.search.policy_seed {
             Some(s) => s,
             None => policy_seed(self.search.seed),
@@ -203,16 +203,16 @@ enum Source<'a> {
         ctx: &'a BoundCtx<'a>,
         scenario: u32,
         depth: usize,
-        rng: Option<SiteRng>,
+        rng: Option<Stream>,
     },
     /// A stream the caller owns (POMCP passes its simulation's stream).
-    Borrowed(&'a mut SiteRng),
+    Borrowed(&'a mut Stream),
 }
 
 impl<'a> LazyRng<'a> {
     /// A policy stream that is `rng` itself: what a planner with one stream per simulation
     /// passes to a [`RolloutPolicy`](crate::planner::RolloutPolicy).
-    pub fn from_rng(rng: &'a mut SiteRng) -> Self {
+    pub fn from_rng(rng: &'a mut Stream) -> Self {
         Self {
             source: Source::Borrowed(rng),
         }
@@ -220,7 +220,7 @@ impl<'a> LazyRng<'a> {
 
     /// The stream.
     #[inline]
-    pub fn get(&mut self) -> &mut SiteRng {
+    pub fn get(&mut self) -> &mut Stream {
         match &mut self.source {
             Source::Lazy {
                 ctx,

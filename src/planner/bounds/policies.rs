@@ -9,14 +9,14 @@ use crate::error::{Error, Result};
 use crate::planner::bounds::context::{BoundSetup, LazyRng};
 use crate::planner::bounds::traits::RolloutPolicy;
 use crate::pomdp::{FinitePomdp, MdpSolution, Pomdp};
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// A uniformly random action among those [legal](Pomdp::legal) in `s`: `a`, drawn uniformly
 /// from all actions by the caller, if it is legal, otherwise a second uniform draw among the
 /// legal ones (all actions when none is). Uniform over the legal actions, and it draws
 /// nothing more for models without illegal actions.
 #[inline]
-fn legal_or_redraw<P: Pomdp>(model: &P, s: &P::State, a: usize, rng: &mut SiteRng) -> usize {
+fn legal_or_redraw<P: Pomdp>(model: &P, s: &P::State, a: usize, rng: &mut Stream) -> usize {
     if model.legal(s, a) {
         return a;
     }
@@ -49,7 +49,7 @@ impl<P: Pomdp> RolloutPolicy<P> for RandomPolicy {
 /// A uniformly random action among those legal in the first of `states` (any action when
 /// there is none).
 #[inline]
-fn random_legal<P: Pomdp>(model: &P, states: &[P::State], rng: &mut SiteRng) -> usize {
+fn random_legal<P: Pomdp>(model: &P, states: &[P::State], rng: &mut Stream) -> usize {
     let a = rng.random_range(0..model.num_actions());
     match states.first() {
         Some(s) => legal_or_redraw(model, s, a, rng),
@@ -185,7 +185,7 @@ mod tests {
     use crate::planner::bounds::context::LazyRng;
     use crate::planner::bounds::traits::RolloutPolicy;
     use crate::pomdp::{FinitePomdp, MdpSolution};
-    use crate::rng::SiteRng;
+    use crate::rng::Stream;
 
     /// The C++ rule written plainly: the first state, in particle order, whose count exceeds
     /// every count before it.
@@ -215,8 +215,8 @@ mod tests {
             residual: 0.0,
         };
         let mut policy = ModeMdpPolicy::new(Arc::new(solution));
-        let mut rng = SiteRng::seed_from_u64(5);
-        let mut own = SiteRng::seed_from_u64(6);
+        let mut rng = Stream::seed_from_u64(5);
+        let mut own = Stream::seed_from_u64(6);
         let cells = tag.floor().num_cells() as u8;
         for call in 0..400 {
             if call == 200 {

@@ -400,7 +400,7 @@ impl Pomdp for CountedTiger {
         &self,
         s: &Self::State,
         a: usize,
-        rng: &mut crate::rng::SiteRng,
+        rng: &mut crate::rng::Stream,
     ) -> crate::Result<crate::pomdp::Step<Self::State, Self::Obs>> {
         self.steps.fetch_add(1, Ordering::Relaxed);
         self.tiger.step(s, a, rng)

@@ -38,7 +38,7 @@ use crate::planner::bounds::{BoundSetup, LazyRng, ModelPolicy, RolloutPolicy};
 use crate::planner::config::check_actions;
 use crate::planner::step::checked_step;
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp, check_action, legal_actions_into};
-use crate::rng::{SiteRng, stream};
+use crate::rng::{Stream, stream};
 
 pub use config::{
     Exploration, MAX_OWN_PARTICLES, MAX_REINVIGORATION_STEPS, PomcpConfig, RootBelief,
@@ -425,7 +425,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
 
     /// A root state for one simulation.
     #[inline]
-    fn draw_root(&self, belief: &ParticleBelief<P::State>, rng: &mut SiteRng) -> P::State {
+    fn draw_root(&self, belief: &ParticleBelief<P::State>, rng: &mut Stream) -> P::State {
         match self.config.belief {
             RootBelief::Given => {
                 let total = self.cumulative.last().copied().unwrap_or(1.0);
@@ -445,7 +445,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
         &mut self,
         model: &P,
         mut s: P::State,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
         c: f64,
         discount: f64,
     ) -> Result<usize> {
@@ -548,7 +548,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
         mut s: P::State,
         d: usize,
         mut last_action: Option<usize>,
-        rng: &mut SiteRng,
+        rng: &mut Stream,
         discount: f64,
     ) -> Result<f64> {
         let mut ret = 0.0;

@@ -9,7 +9,7 @@ pub(crate) const NONE: u32 = u32::MAX;
 
 /// A history (belief) node: visit count and its action children (contiguous), if expanded.
 #[derive(Debug, Clone)]
-pub(crate) struct HNode<O> {
+pub(crate) struct BeliefNode<O> {
     /// N(h).
     pub visits: u32,
     /// The first action node; `NONE` until the node is expanded.
@@ -24,7 +24,7 @@ pub(crate) struct HNode<O> {
 
 /// An action node: N(h, a), Q(h, a) and the first of its observation children.
 #[derive(Debug, Clone)]
-pub(crate) struct ANode {
+pub(crate) struct ActionNode {
     pub action: u32,
     pub visits: u32,
     pub value: f64,
@@ -34,12 +34,12 @@ pub(crate) struct ANode {
 /// The arena. Node 0 is the root.
 #[derive(Debug, Clone)]
 pub(crate) struct Tree<O> {
-    pub h: Vec<HNode<O>>,
-    pub a: Vec<ANode>,
+    pub h: Vec<BeliefNode<O>>,
+    pub a: Vec<ActionNode>,
     children: AHashMap<(u32, O), u32>,
     /// The spare arena re-rooting copies into (kept for its capacity).
-    spare_h: Vec<HNode<O>>,
-    spare_a: Vec<ANode>,
+    spare_h: Vec<BeliefNode<O>>,
+    spare_a: Vec<ActionNode>,
     stack: Vec<(u32, u32)>,
 }
 
@@ -82,7 +82,7 @@ impl<O: Copy + Eq + Hash> Tree<O> {
     /// Gives `v` one action node per action in `actions`.
     pub(super) fn expand(&mut self, v: u32, actions: impl Iterator<Item = usize>) {
         let first = crate::cast::id32(self.a.len());
-        self.a.extend(actions.map(|a| ANode {
+        self.a.extend(actions.map(|a| ActionNode {
             action: crate::cast::id32(a),
             visits: 0,
             value: 0.0,
@@ -164,8 +164,8 @@ impl<O: Copy + Eq + Hash> Tree<O> {
     }
 }
 
-fn leaf<O>(obs: Option<O>) -> HNode<O> {
-    HNode {
+fn leaf<O>(obs: Option<O>) -> BeliefNode<O> {
+    BeliefNode {
         visits: 0,
         first_q: NONE,
         n_q: 0,

@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::pomdp::finite::{ExplicitPomdp, FinitePomdp, JointOutcome, Transition};
 use crate::pomdp::model::{Pomdp, Step, ValuedAction, check_action};
 use crate::pomdp::weigh_by_obs_prob;
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 pub(crate) use rows::{Rows, StateIndex};
 
@@ -329,7 +329,7 @@ where
     }
 
     #[inline]
-    fn step(&self, s: &S, a: usize, rng: &mut SiteRng) -> Result<Step<S, Z>> {
+    fn step(&self, s: &S, a: usize, rng: &mut Stream) -> Result<Step<S, Z>> {
         check_action(self, a)?;
         let r = self.index_of(s)? * self.n_actions + a;
         // Every row has an outcome (checked when built).
@@ -344,13 +344,7 @@ where
         })
     }
 
-    fn weighted_step(
-        &self,
-        s: &S,
-        a: usize,
-        obs: Z,
-        rng: &mut SiteRng,
-    ) -> Result<Option<(S, f64)>> {
+    fn weighted_step(&self, s: &S, a: usize, obs: Z, rng: &mut Stream) -> Result<Option<(S, f64)>> {
         weigh_by_obs_prob(self, s, a, obs, rng)
     }
 

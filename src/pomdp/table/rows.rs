@@ -12,7 +12,7 @@ use ahash::AHashMap;
 use rand::RngExt;
 
 use crate::pomdp::finite::{JointOutcome, Transition};
-use crate::rng::SiteRng;
+use crate::rng::Stream;
 
 /// States in index order, and the index of each.
 #[derive(Debug, Clone)]
@@ -150,7 +150,7 @@ impl<S, Z> Rows<S, Z> {
     /// Draws an outcome of row `r` with one uniform of `rng`; `None` for an empty row, which
     /// draws nothing.
     #[inline]
-    pub(crate) fn draw(&self, r: usize, rng: &mut SiteRng) -> Option<&RowOutcome<S, Z>> {
+    pub(crate) fn draw(&self, r: usize, rng: &mut Stream) -> Option<&RowOutcome<S, Z>> {
         let row = self.row(r);
         if row.is_empty() {
             return None;
