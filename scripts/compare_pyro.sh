@@ -10,7 +10,7 @@
 # Pyro lives in a throwaway virtualenv under $WORK (default /tmp/cardespot-pyro; delete it to
 # reinstall), with the versions pinned below; pip needs to reach PyPI. Both sides are timed the
 # same way: 5 batches of 200 queries after a warm-up of 50, ms per query in each batch (ours by
-# `examples/query_timing.rs`, built with --release before anything is timed; both first check
+# `benches/query_timing.rs`, built with --release before anything is timed; both first check
 # P(goal) against the exact answers). Prints, per round and query, each side's median batch,
 # then the ratios Pyro / ours (min / median / max over the rounds), and the fastest batch of
 # each side against the other's: on a shared machine a slow batch is someone else's load, and it
@@ -36,13 +36,16 @@ fi
 py="$work/bin/python"
 echo "pyro: $("$py" -c 'import torch, pyro; print("torch", torch.__version__, "pyro", pyro.__version__)')" >&2
 
-# 2. Ours: the timing example, built before anything is timed.
-(cd "$repo" && cargo build --release --example query_timing >"$work/ours-build.log" 2>&1) \
-  || { echo "cargo build --example query_timing failed: see $work/ours-build.log" >&2; exit 1; }
-target_dir=${CARGO_TARGET_DIR:-$repo/target}
-case $target_dir in /*) ;; *) target_dir="$repo/$target_dir" ;; esac  # cargo ran in $repo
-ours_bin="$target_dir/release/examples/query_timing"
-[ -x "$ours_bin" ] || { echo "no $ours_bin after the build (a build.target-dir setting?)" >&2; exit 1; }
+# 2. Ours: the timing bench, built before anything is timed; cargo names its binary.
+ours_bin=$(cd "$repo" && cargo bench --bench query_timing --no-run --message-format=json \
+  2>"$work/ours-build.log" | "$py" -c '
+import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "query_timing" and m.get("executable"):
+        print(m["executable"])' | tail -n 1) \
+  || { echo "cargo bench --bench query_timing --no-run failed: see $work/ours-build.log" >&2; exit 1; }
+[ -x "$ours_bin" ] || { echo "no query_timing binary after the build: see $work/ours-build.log" >&2; exit 1; }
 
 printf '%-6s %-4s %12s %12s %8s\n' round kind "pyro ms" "ours ms" ratio
 ratios_do=()

@@ -15,7 +15,7 @@ use cardespot::pomdp::{FinitePomdp, Pomdp, exact};
 use cardespot::rng::stream;
 
 // The policy a planner executes, from the GridWorld example's report.
-#[path = "../examples/gridworld_confounded/report.rs"]
+#[path = "../../examples/gridworld_confounded/report.rs"]
 #[allow(dead_code)]
 mod report;
 use report::greedy_policy;

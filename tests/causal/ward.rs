@@ -3,7 +3,7 @@
 //! computations, sampled models against the tables, exact oracles against each other, and the
 //! planners' Monte Carlo means against their exact values.
 
-#[path = "../examples/ward/model.rs"]
+#[path = "../../examples/ward/model.rs"]
 mod model;
 
 use cardespot::causal::CausalStep;

@@ -7,7 +7,7 @@
 
 use std::collections::HashMap;
 
-mod tiger_oracle;
+use crate::tiger_oracle;
 use tiger_oracle::{ACC, belief_after, exact, q_values};
 
 use cardespot::models::tiger::{Tiger, TigerState};

@@ -2,7 +2,7 @@
 //! Sampled steps against closed forms, particle-filter beliefs against an independent
 //! rejection estimate, CAR against OAR, and the errors a user meets.
 
-#[path = "../examples/crossing/model.rs"]
+#[path = "../../examples/crossing/model.rs"]
 #[allow(dead_code)]
 mod model;
 

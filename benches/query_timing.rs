@@ -5,7 +5,7 @@
 //! `scripts/compare_pyro.sh` compares like with like: the same batches, the same statistic.
 //!
 //! ```text
-//! cargo run --release --example query_timing -- [BATCHES] [QUERIES_PER_BATCH]
+//! cargo bench --bench query_timing -- [BATCHES] [QUERIES_PER_BATCH]
 //! ```
 //!
 //! Prints a check of both queries against the exact answers (P(goal | do(UP)) = 0.73,
@@ -14,11 +14,12 @@
 //!
 //! `query_timing --only do|see N` runs N queries of one kind and prints nothing: for counting
 //! instructions, which repeat whatever else the machine does, where times do not. Per particle,
-//! the difference of two counts over the difference of their particles:
+//! the difference of two counts over the difference of their particles (`BIN` is the binary
+//! `cargo bench --bench query_timing --no-run` names):
 //!
 //! ```text
-//! valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/query_timing --only see 11
-//! valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/query_timing --only see 1
+//! valgrind --tool=callgrind --callgrind-out-file=/dev/null $BIN --only see 11
+//! valgrind --tool=callgrind --callgrind-out-file=/dev/null $BIN --only see 1
 //! # (first total − second total) / 50,000
 //! ```
 
@@ -102,7 +103,11 @@ fn mode(args: &[String]) -> Result<Mode, String> {
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    // `cargo bench` adds `--bench`; nothing else here takes it.
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
     let mode = match mode(&args) {
         Ok(m) => m,
         Err(e) => {

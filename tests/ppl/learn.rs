@@ -16,7 +16,7 @@ use cardespot::value::Value;
 use nalgebra::{Matrix2, Vector2};
 
 // The GridWorld experiment's scores, from the example that reports them.
-#[path = "../examples/gridworld_confounded/scores.rs"]
+#[path = "../../examples/gridworld_confounded/scores.rs"]
 #[allow(dead_code)]
 mod scores;
 use scores::{

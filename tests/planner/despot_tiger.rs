@@ -11,7 +11,7 @@
 
 use std::collections::HashMap;
 
-mod tiger_oracle;
+use crate::tiger_oracle;
 use tiger_oracle::{GAMMA, belief_after, exact, q_values};
 
 use cardespot::models::tiger::{Tiger, TigerState};

@@ -1,0 +1,11 @@
+//! The planners against exact oracles (Tiger), on the classic benchmarks (Tag, LaserTag,
+//! RockSample), their determinism and their errors, AR-DESPOT and POMCP alike.
+
+mod benchmark_models;
+mod despot_determinism;
+mod despot_errors;
+mod despot_props;
+mod despot_tiger;
+mod laser_tag;
+mod pomcp;
+mod tiger_oracle;
