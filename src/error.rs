@@ -318,7 +318,7 @@ pub enum Error {
     #[error("invalid belief: {0}")]
     InvalidBelief(String),
     /// Internal signal: an execution reached probability zero and was abandoned (see
-    /// [`Error::is_pruned`]). Only the crate's base runners make it: [`Pruning`] has no public
+    /// [`Error::is_pruned`]). Only the crate's base runners make it: `Pruning` has no public
     /// constructor.
     #[doc(hidden)]
     #[error("internal: execution pruned at zero probability")]

@@ -2,7 +2,7 @@
 //! sets, the MAP learner and fitted parameter sets.
 //!
 //! A model written generic over its scalar (`#[model] fn m<R: Real>(..)`) runs with `f64` for
-//! sampling and inference and with the tape's [`Var`] for learning: the same code, no
+//! sampling and inference and with the tape's [`Var`](tape::Var) for learning: the same code, no
 //! hand-written gradients.
 //!
 //! ```
@@ -32,6 +32,7 @@
 mod adam;
 mod data;
 mod map;
+mod objective;
 mod params;
 pub mod tape;
 pub mod transform;

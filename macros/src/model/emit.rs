@@ -14,7 +14,8 @@ use syn::{
     PathArguments, ReturnType, Stmt, Type, TypeParamBound,
 };
 
-use super::rewrite::{Rewriter, SiteMacro};
+use super::rewrite::Rewriter;
+use super::site_call::SiteMacro;
 use crate::deps::Deps;
 
 /// Names elided lifetimes in argument types (`&T`, `'_`) so the model struct can hold them.

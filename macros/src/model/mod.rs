@@ -3,6 +3,7 @@
 
 mod emit;
 mod rewrite;
+mod site_call;
 
 use proc_macro2::TokenStream;
 use syn::{Expr, Ident, ItemFn};

@@ -1,0 +1,277 @@
+//! The search: simulations from root states drawn from the belief, each descending by UCB1
+//! over legal actions, expanding a new history node and valuing it by a rollout, backed up as
+//! running means; then the root action.
+
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::planner::bounds::{BoundSetup, LazyRng, RolloutPolicy};
+use crate::planner::config::check_actions;
+use crate::planner::pomcp::tree::NONE;
+use crate::planner::pomcp::{Exploration, Pomcp, PomcpStats, RootBelief};
+use crate::planner::step::checked_step;
+use crate::pomdp::{ParticleBelief, Pomdp, check_action, legal_actions_into};
+use crate::rng::keys::POMCP_SIMULATION as SIMULATION;
+use crate::rng::{Stream, stream};
+
+impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
+    /// Searches from `belief` (or the own belief, see [`RootBelief`]) with all randomness
+    /// fixed by `seed`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] for a discount outside (0, 1], a model without actions or an
+    /// exploration constant the model's rewards make negative or infinite;
+    /// [`Error::BeliefDepleted`] when the own belief has no particle left after
+    /// reinvigoration; model errors and [`Error::NonFiniteReward`].
+    pub fn search(
+        &mut self,
+        model: &P,
+        belief: &ParticleBelief<P::State>,
+        seed: u64,
+    ) -> Result<PomcpStats> {
+        let t0 = Instant::now();
+        let discount = model.discount();
+        if !(discount > 0.0 && discount <= 1.0) {
+            return Err(Error::InvalidConfig {
+                param: "discount",
+                reason: format!("the model's discount γ must lie in (0, 1], got {discount}"),
+            });
+        }
+        let n_actions = model.num_actions();
+        check_actions(n_actions)?;
+        // Rollouts run one particle each.
+        let setup = BoundSetup {
+            scenarios: 1,
+            depth: self.config.depth,
+            discount,
+        };
+        self.rollout.prepare(model, &setup)?;
+        let c = match self.config.exploration {
+            Exploration::Fixed(c) => c,
+            Exploration::FromRewardRange => {
+                let c = model.max_reward() - model.best_worst_action().value;
+                if !(c >= 0.0 && c.is_finite()) {
+                    return Err(Error::InvalidConfig {
+                        param: "exploration",
+                        reason: format!(
+                            "the reward range gives c = max_reward − best_worst_action().value \
+                             = {c}; fix the model's reward range or give \
+                             `Exploration::Fixed(c)`"
+                        ),
+                    });
+                }
+                c
+            }
+        };
+        if !self.root_is_current {
+            self.tree.clear();
+        }
+        self.root_is_current = false;
+        self.prepare_root(model, belief, seed)?;
+        let root_states: &[P::State] = match self.config.belief {
+            RootBelief::Given => belief.states(),
+            RootBelief::Own { .. } => &self.own,
+        };
+        legal_actions_into(model, root_states, &mut self.legal_scratch);
+        self.root_legal.clear();
+        self.root_legal.resize(n_actions, false);
+        for &a in &self.legal_scratch {
+            self.root_legal[a] = true;
+        }
+        if self.tree.h[0].first_q == NONE || self.tree.h[0].n_q as usize != n_actions {
+            self.tree.clear();
+            self.tree.expand(0, 0..n_actions);
+        }
+        let reused_visits = u64::from(self.tree.h[0].visits);
+        self.carried.clear();
+
+        let cap = self.config.max_simulations.unwrap_or(u64::MAX);
+        let mut sims = 0u64;
+        let mut max_depth = 0;
+        loop {
+            if sims >= cap {
+                break;
+            }
+            if !self.config.budget.allows_another(sims, t0.elapsed()) {
+                break;
+            }
+            let mut rng = stream(seed, SIMULATION, sims);
+            let s = self.draw_root(belief, &mut rng);
+            let d = self.simulate(model, s, &mut rng, c, discount)?;
+            max_depth = max_depth.max(d);
+            sims += 1;
+        }
+        let (action, value) = self.best_root_action();
+        let stats = PomcpStats {
+            action,
+            simulations: sims,
+            value,
+            root_visits: u64::from(self.tree.h[0].visits),
+            reused_visits,
+            history_nodes: self.tree.h.len(),
+            action_nodes: self.tree.a.len(),
+            max_depth,
+            root_particles: match self.config.belief {
+                RootBelief::Given => belief.len(),
+                RootBelief::Own { .. } => self.own.len(),
+            },
+            elapsed: t0.elapsed(),
+        };
+        self.last = Some(stats);
+        Ok(stats)
+    }
+
+    /// One simulation from root state `s`; returns the depth of the tree node it stopped at.
+    fn simulate(
+        &mut self,
+        model: &P,
+        mut s: P::State,
+        rng: &mut Stream,
+        c: f64,
+        discount: f64,
+    ) -> Result<usize> {
+        let depth = self.config.depth;
+        let own = matches!(self.config.belief, RootBelief::Own { .. });
+        self.path.clear();
+        let mut v = 0u32;
+        let mut d = 0usize;
+        let mut last_action = None;
+        let leaf = loop {
+            if d >= depth {
+                break 0.0;
+            }
+            if self.tree.h[v as usize].first_q == NONE {
+                self.tree.expand(v, 0..model.num_actions());
+                break self.rollout(model, s, d, last_action, rng, discount)?;
+            }
+            let q = self.select(model, v, &s, d == 0, c);
+            let a = self.tree.a[q as usize].action as usize;
+            last_action = Some(a);
+            let out = checked_step(model, &s, a, rng, d)?;
+            self.path.push((q, v, out.reward));
+            if out.terminal {
+                break 0.0;
+            }
+            let child = self.tree.child(q, out.obs);
+            if own && d == 0 {
+                self.carried.push((child, out.next.clone()));
+            }
+            s = out.next;
+            v = child;
+            d += 1;
+        };
+        let mut ret = leaf;
+        for &(q, v, r) in self.path.iter().rev() {
+            ret = r + discount * ret;
+            let an = &mut self.tree.a[q as usize];
+            an.visits += 1;
+            an.value += (ret - an.value) / f64::from(an.visits);
+            self.tree.h[v as usize].visits += 1;
+        }
+        Ok(d)
+    }
+
+    /// UCB1 over the legal actions of `v` (at the root: legal in every root state; deeper:
+    /// legal in the simulated state `s`), untried ones first; all actions if none is legal.
+    #[inline]
+    fn select(&self, model: &P, v: u32, s: &P::State, at_root: bool, c: f64) -> u32 {
+        let ln_n = f64::from(self.tree.h[v as usize].visits + 1).ln();
+        let qs = self.tree.actions_of(v);
+        let legal = |a: usize| {
+            if at_root {
+                self.root_legal[a]
+            } else {
+                model.legal(s, a)
+            }
+        };
+        let best = self.ucb(qs.clone(), ln_n, c, legal);
+        if best != NONE {
+            return best;
+        }
+        // No legal action in `s`: the model's rule is empty here, so every action is.
+        self.ucb(qs, ln_n, c, |_| true)
+    }
+
+    /// The action node among `qs` whose action `allowed` admits with the largest UCB1 score
+    /// (an untried one at once); `NONE` if `allowed` admits none.
+    #[inline]
+    fn ucb(
+        &self,
+        qs: std::ops::Range<usize>,
+        ln_n: f64,
+        c: f64,
+        allowed: impl Fn(usize) -> bool,
+    ) -> u32 {
+        let mut best = NONE;
+        let mut best_ub = f64::NEG_INFINITY;
+        for q in qs {
+            let an = &self.tree.a[q];
+            if !allowed(an.action as usize) {
+                continue;
+            }
+            if an.visits == 0 {
+                return crate::cast::id32(q);
+            }
+            let ub = an.value + c * (ln_n / f64::from(an.visits)).sqrt();
+            if ub > best_ub {
+                best_ub = ub;
+                best = crate::cast::id32(q);
+            }
+        }
+        best
+    }
+
+    /// The rollout value of `s` at depth `d`: the discounted return of the rollout policy to
+    /// the search depth.
+    fn rollout(
+        &mut self,
+        model: &P,
+        mut s: P::State,
+        d: usize,
+        mut last_action: Option<usize>,
+        rng: &mut Stream,
+        discount: f64,
+    ) -> Result<f64> {
+        let mut ret = 0.0;
+        let mut disc = 1.0;
+        for depth in d..self.config.depth {
+            let a = self.rollout.action(
+                model,
+                std::slice::from_ref(&s),
+                depth,
+                last_action,
+                &mut LazyRng::from_rng(rng),
+            )?;
+            check_action(model, a)?;
+            last_action = Some(a);
+            let out = checked_step(model, &s, a, rng, depth)?;
+            ret += disc * out.reward;
+            if out.terminal {
+                break;
+            }
+            disc *= discount;
+            s = out.next;
+        }
+        Ok(ret)
+    }
+
+    /// The visited legal root action with the largest Q, lowest index on ties; the first
+    /// legal action if none was visited.
+    fn best_root_action(&self) -> (usize, f64) {
+        let mut best: Option<(usize, f64)> = None;
+        for q in self.tree.actions_of(0) {
+            let an = &self.tree.a[q];
+            let a = an.action as usize;
+            if an.visits == 0 || !self.root_legal[a] {
+                continue;
+            }
+            if best.is_none_or(|(_, v)| an.value > v) {
+                best = Some((a, an.value));
+            }
+        }
+        best.unwrap_or_else(|| {
+            let a = self.root_legal.iter().position(|&l| l).unwrap_or(0);
+            (a, f64::NAN)
+        })
+    }
+}
