@@ -96,9 +96,10 @@
 //! | module | what lives there |
 //! |---|---|
 //! | [`dist`] | distributions, generic over the scalar type [`real::Real`] |
-//! | [`effects`] | the handler trait, the handlers, traces, the model traits |
-//! | [`infer`] | enumeration, importance sampling, tables |
-//! | [`pomdp`] | the `Pomdp` trait, particle beliefs, MDP value iteration, exact POMDP solvers, the episode simulator and parallel evaluation |
+//! | [`effects`] | the handler trait, the message a site sends, the effects as model combinators (their handlers in [`effects::handlers`]), the base runners, traces |
+//! | [`infer`] | enumeration, importance sampling, counterfactual queries, tables |
+//! | [`learn`] | the reverse-mode tape, Adam, data sets, the MAP learner, saved parameters |
+//! | [`pomdp`] | the `Pomdp` and `Planner` traits, particle beliefs, the table POMDP, MDP value iteration, exact POMDP solvers, the episode simulator and parallel evaluation |
 //! | [`causal`] | the SCM–POMDP bridge: a `#[model]` step as a POMDP with interventional, observational or counterfactual transitions, tabulated or sampled |
 //! | [`planner`] | AR-DESPOT (scenarios, bounds, trials, regularisation by blockers, anytime budgets) and POMCP (UCB1, tree reuse, reinvigorated particle beliefs) |
 //! | [`models`] | ready models: GridWorldConfounded, Tiger, Tag, LaserTag, RockSample(n, k), the greedy casino |
@@ -113,6 +114,20 @@
 //!   handler, or a value of the wrong type, is an error.
 //! - Model arguments are copied into the run, so they must be `Copy`: pass large data by
 //!   reference (`world: &Grid`).
+//! - A site's value is set in one way everywhere: `Msg::set_value` (factual) or
+//!   `Msg::intervene` (`do`), whether by `condition`, `intervene`, the twin worlds of a
+//!   counterfactual, the causal bridge or the learner; one twin-world builder serves the
+//!   counterfactual query and the bridge's counterfactual step.
+//! - The causal bridge has one description of a problem ([`causal::CausalProblem`], read
+//!   through the sealed [`causal::CausalStep`]) and one implementation of
+//!   [`pomdp::Pomdp`] per back-end, generic over the semantics: each semantics brings the run
+//!   that predicts an action and its own planner state and observation, so a new one is one
+//!   small impl, and the tabulated back-end is only a compiler from the SCM to the rows of a
+//!   table POMDP ([`pomdp::TablePomdp`] keeps the same rows).
+//! - The public [`planner::LowerBound`] is `prepare` + `value`; the built-in rollout's reuse
+//!   of the bounds it computes for its node's children goes through a crate-private trait, so
+//!   it stays a speed-up of the search and not an obligation of a user's bound.
+//! - One public path per item; the [`prelude`] has 24 names.
 
 #![warn(missing_docs)]
 

@@ -45,11 +45,12 @@ pub const DEFAULT_MAX_SITES: usize = 1_000_000;
 /// must keep the same rule, see [`SiteInfo::indexed`]), and every other site is visited at
 /// most once per run of the model's body (a counterfactual runs it twice in one execution:
 /// still bounded). So the limit is checked at the visits that carry an index as they come,
-/// and for the rest once the execution is over. A check at every site would cost a return
-/// path per site (a third of the time of a run of four sites). The test is on the visit's
-/// index, not on [`SiteInfo::indexed`]: `#[model]` gives a site without one the constant
-/// [`Index::NONE`](crate::effects::Index::NONE), so the test folds away, where reading the
-/// flag from a model's static in another crate took seven instructions a site.
+/// and for the rest once the execution is over. The test is on the visit's index, not on
+/// [`SiteInfo::indexed`]: `#[model]` gives a site without one the constant
+/// [`Index::NONE`](crate::effects::Index::NONE).
+// A check at every site would cost a return path per site, and reading the flag from a
+// model's static in another crate costs instructions at every site, where the constant index
+// folds the test away (docs/performance.md has the figures).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SiteCount {
     visited: usize,

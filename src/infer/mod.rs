@@ -51,9 +51,9 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
 /// model in them ([`Model::run_in`] with [`next_run`](Self::next_run)); [`end`](Self::end)
 /// runs the strict effects' check, on those flags, that every named site was visited. A runner
 /// whose executions fail (zero evidence included) returns before `end`: sites after
-/// impossible evidence are never reached. (A guard rather than a closure around
-/// the executions: with the sampler's loop inside a closure, the 5,000-particle query of
-/// `cargo bench --bench inference` measured 182–226 µs against 124–168 µs with the guard.)
+/// impossible evidence are never reached.
+// A guard rather than a closure around the executions: with the sampler's loop inside a
+// closure the 5,000-particle queries were markedly slower (docs/performance.md).
 pub(crate) struct Query<'m, M: ModelInfo> {
     model: &'m M,
     visits: Visits,

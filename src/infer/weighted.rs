@@ -124,14 +124,14 @@ impl<K: Ord + Clone> Tally<K> {
 
     /// The tally of every (key, w), in turn.
     ///
-    /// A run of equal keys is summed in registers and stored once: added to its entry item by
-    /// item, each addition would wait on the store of the one before (the distribution of a
-    /// 5,000-particle do query was a tenth of its perf samples that way). Where the key changes, the next key's entry
-    /// is found by comparing it with every entry, without an exit at the match: the keys of a
-    /// sample alternate at random, and an exit that depends on them mispredicts. The additions
-    /// are the same, in the same order, so every sum is bit for bit that of adding one item at
-    /// a time. (Adding every item to four register sums, as `w` or `+0.0`, so that no branch
-    /// depends on the key at all, took 30 more instructions per item and 5% more time.)
+    /// The additions are those of adding one item at a time, in the same order, so every sum
+    /// is bit for bit theirs.
+    // A run of equal keys is summed in registers and stored once: added to its entry item by
+    // item, each addition would wait on the store of the one before. Where the key changes, the
+    // next key's entry is found by comparing it with every entry, without an exit at the
+    // match: the keys of a sample alternate at random, and an exit that depends on them
+    // mispredicts. (A branch-free tally into four register sums was slower;
+    // docs/performance.md has the figures.)
     pub(super) fn of(items: impl IntoIterator<Item = (K, f64)>) -> Self {
         let mut tally = Tally {
             few: Vec::new(),

@@ -25,51 +25,27 @@
 //!   default policy's value l₀(b₀) is larger or the root was never expanded, in which case
 //!   the default policy's action (the C++ fallback) when it is legal at the root.
 //!
-//! ## Decisions where the C++ code, the paper and ARDESPOT.jl differ (`docs/planner.md`)
-//!
-//! 1. **Time budget.** We measure *wall time of the search call*, from its start: scenario
-//!    sampling and the root's bounds count against the budget (the C++ code excludes them and
-//!    uses process CPU time; ARDESPOT.jl uses wall time). Rust's standard library has no
-//!    per-thread CPU clock, and process CPU time is meaningless when rayon runs episodes in
-//!    parallel. We keep the C++ stopping rule (stop when `used·(n+1)/n ≥ budget`, the first
-//!    trial always runs) and in addition check the deadline inside rollouts: past it, the
-//!    remaining particles of a rollout get the trivial bound at once, so a step overruns its
-//!    budget by at most one level of one rollout plus one node expansion.
-//! 2. **Randomness.** Each (scenario, depth) has its own seedable generator (as in
-//!    ARDESPOT.jl's memorising source) instead of one uniform double: a step may draw any
-//!    number of values. The semantics — one stream per scenario and depth, shared by every
-//!    action — are the C++ ones. Streams are derived by hashing (seed, scenario, depth); a
-//!    search keeps those of its first depths in a depth-major table of at most 16 MiB (all
-//!    of them at the usual K and D) and derives deeper ones when used.
-//! 3. **Stored values.** As in the C++ code: every value is weighted and discounted to the
-//!    root, and each belief node keeps l₀ (its default value and action) and the unregularised
-//!    utility upper bound U needed by the blocker test.
-//! 4. **Blockers.** `FindBlocker` walks up from the node itself with count = 1, 2, … (C++,
-//!    not ARDESPOT.jl's start at the parent), and the C++ sibling rule is kept: when the
-//!    blocker is an ancestor, all observation siblings under the node's parent action are
-//!    pruned. Pruning differs from both: a pruned node **keeps its lower bound and closes its
-//!    gap at it** (μ := l, U := min(U, l)) instead of resetting l, μ and U to l₀. Lower bounds
-//!    therefore stay monotone and l ≤ μ holds at every node (a property test checks it),
-//!    while exploration below pruned nodes stops as in the C++ code; when the blocker is the
-//!    node itself and U is valid, l = l₀ already, so the two rules coincide. Backups also
-//!    clamp μ ≥ l, which can otherwise fail above pruned nodes.
-//! 5. **Root action.** The C++ rule (argmax of the action lower bounds, lowest index first;
-//!    the default policy's action if l₀(b₀) is better or the root is unexpanded). Ties are not
-//!    broken at random (ARDESPOT.jl) so searches are reproducible, and there is no `NoGap`
-//!    error: the default action is what ARDESPOT.jl users ask for (issue #22).
-//! 6. **ε₀** is a parameter ([`DespotConfig::epsilon0`]), default 1e-6 as hard-coded in C++;
-//!    [`DespotConfig::max_trials`] is ARDESPOT.jl's trial cap.
-//! 7. **Branching.** All actions are expanded at once (both implementations); no progressive
-//!    widening.
-//!
-//! Other details: the tree is rebuilt at every search (no reuse, as in both implementations)
-//! but its arena is kept; only expanded belief nodes store their particles (a new child's
-//! particles live in a scratch buffer while its bounds are computed and are re-derived from
-//! its parent's, exactly, if it is expanded), so memory grows with trials rather than with the
-//! nodes created; the streams of deep levels are derived when used, not tabulated (at most 16
-//! MiB of them per search, whatever K and D); bounds that return NaN or ±∞ are errors
+//! Where the C++ code, the papers and ARDESPOT.jl differ (the time budget, the scenarios'
+//! streams, blockers, the root action, ε₀, branching, the bounds' checks), what was chosen and
+//! why is written in one place, `docs/planner.md`. Bounds that return NaN or ±∞ are errors
 //! ([`Error::NonFiniteBound`]), as is a model step with a non-finite reward
 //! ([`Error::NonFiniteReward`]).
+//!
+//! ## POMCP
+//!
+//! [`Pomcp`] is POMCP (Silver & Veness, NIPS 2010) behind the same interface: UCB1 over legal
+//! actions, rollouts of a [`RolloutPolicy`], tree reuse between steps, and an own particle
+//! belief with reinvigoration ([`RootBelief::Own`]).
+//!
+//! ## Rooms
+//!
+//! | room | holds |
+//! |---|---|
+//! | `despot` | [`Despot`]: the tree (arena, backups, blockers), the search (trials, expansion, the root action), inspection of the last tree |
+//! | `pomcp` | [`Pomcp`]: its tree, the search, the root's states |
+//! | `bounds` | the bound protocol, the simple bounds, the rollout policies, the default-policy rollout |
+//! | `config` | [`DespotConfig`], [`Budget`] and the planners' limits |
+//! | `scenarios`, `step`, `group` | the scenarios' streams, stepping a node's particles and grouping them by observation |
 //!
 //! [`Error::NonFiniteBound`]: crate::Error::NonFiniteBound
 //! [`Error::NonFiniteReward`]: crate::Error::NonFiniteReward

@@ -6,9 +6,8 @@
 //! a table of the streams of its first depths, at most [`TABLE_BYTES`] (the paper's K = 500,
 //! D = 90 takes 1.4 MB, and every depth is in the table), and derives deeper ones when they are
 //! used from a per-scenario seed prefix. A table pays for itself: DESPOT's first rollout
-//! already steps every scenario to depth D, and the trials then reuse each stream many times
-//! (copying one from the table is cheaper than deriving it: +16% search time on
-//! RockSample(7, 8) without it, `cargo bench --bench despot`).
+//! already steps every scenario to depth D, and the trials then reuse each stream many times,
+//! and copying one from the table is cheaper than deriving it (`docs/performance.md`).
 
 use rand::SeedableRng;
 
