@@ -89,12 +89,14 @@ impl<F, O, R, T, U, G> Parts<F, O, R, T, U, G> {
 /// The parts of a problem just begun: the step only.
 pub(crate) type Begun<F> = Parts<F>;
 
-/// No observation given yet (a problem needs [`CausalProblem::observe`](crate::causal::CausalProblem::observe) or
+/// No observation given yet (a problem needs
+/// [`CausalProblem::observe`](crate::causal::CausalProblem::observe) or
 /// [`CausalProblem::observation`](crate::causal::CausalProblem::observation)).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NoObservation;
 
-/// No reward given yet (a problem needs [`CausalProblem::reward`](crate::causal::CausalProblem::reward) or
+/// No reward given yet (a problem needs
+/// [`CausalProblem::reward`](crate::causal::CausalProblem::reward) or
 /// [`CausalProblem::reward_site`](crate::causal::CausalProblem::reward_site)).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NoReward;
@@ -130,8 +132,9 @@ pub struct TerminalWith<G>(pub(crate) G);
 
 /// What the value of an observation site must be: a site value that planners can group
 /// particles by (equal readings share a branch of the tree). Implemented for every type that
-/// qualifies; it exists so that [`CausalProblem::observation`](crate::causal::CausalProblem::observation) refuses any other type where
-/// it is named.
+/// qualifies; it exists so that
+/// [`CausalProblem::observation`](crate::causal::CausalProblem::observation) refuses any other
+/// type where it is named.
 #[diagnostic::on_unimplemented(
     message = "`{Self}` cannot be the value of an observation site",
     label = "planners group particles by equal observations",

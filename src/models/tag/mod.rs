@@ -201,7 +201,9 @@ impl Pomdp for Tag {
         self.discount
     }
 
-    #[inline]
+    // Always inlined into the planner's loops (a rollout steps every particle through it):
+    // left to the heuristics it was inlined in some builds and not in others.
+    #[inline(always)]
     fn step(&self, s: &TagState, a: usize, rng: &mut Stream) -> Result<Step<TagState, u8>> {
         check_action(self, a)?;
         self.index_of(s)?;

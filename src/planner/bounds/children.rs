@@ -19,7 +19,7 @@ use crate::pomdp::{Pomdp, ValuedAction};
 
 /// A lower bound that can list its descendants' bounds (the built-in rollout only; the trait
 /// is unnameable outside the crate, so the search's use of it stays an internal speed-up).
-pub trait ListsChildren<P: Pomdp> {
+pub(crate) trait ListsChildren<P: Pomdp> {
     /// [`LowerBound::value`](crate::planner::LowerBound::value), and what `value` would return
     /// for the node's children under the action it returns (and for their children under
     /// theirs, and so on), as the bound computes those on the way.

@@ -93,8 +93,16 @@ where
         self.rollout(model, states, ids, ctx, None)
     }
 
-    fn children_listing(&mut self) -> Option<&mut dyn ListsChildren<P>> {
-        Some(self)
+    #[inline]
+    fn value_listing_children(
+        &mut self,
+        model: &P,
+        states: &[P::State],
+        ids: &[u32],
+        ctx: &BoundCtx<'_>,
+        children: &mut ChildBounds<P::Obs>,
+    ) -> Result<ValuedAction> {
+        ListsChildren::value_with_children(self, model, states, ids, ctx, children)
     }
 }
 

@@ -7,7 +7,7 @@
 //! node's default action l₀; the planner falls back to it at the root).
 
 use crate::error::Result;
-use crate::planner::bounds::children::ListsChildren;
+use crate::planner::bounds::children::ChildBounds;
 use crate::planner::bounds::context::{BoundCtx, BoundSetup, LazyRng};
 use crate::pomdp::{Pomdp, ValuedAction};
 
@@ -37,11 +37,22 @@ pub trait LowerBound<P: Pomdp> {
         ctx: &BoundCtx<'_>,
     ) -> Result<ValuedAction>;
 
-    /// Not part of the interface a bound implements: the built-in rollout's way of handing
-    /// the search its descendants' bounds (a crate-private trait, so no other bound can).
+    /// Not part of the interface a bound implements: [`value`](Self::value), and the bounds of
+    /// the node's descendants that the bound computes on the way, for the search to reuse.
+    /// Only the built-in rollout overrides it (through the crate-private `ListsChildren`; the
+    /// listing's type cannot be named outside the crate); every other bound lists nothing.
     #[doc(hidden)]
-    fn children_listing(&mut self) -> Option<&mut dyn ListsChildren<P>> {
-        None
+    #[inline]
+    fn value_listing_children(
+        &mut self,
+        model: &P,
+        states: &[P::State],
+        ids: &[u32],
+        ctx: &BoundCtx<'_>,
+        children: &mut ChildBounds<P::Obs>,
+    ) -> Result<ValuedAction> {
+        children.clear();
+        self.value(model, states, ids, ctx)
     }
 }
 

@@ -81,13 +81,7 @@ impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for Listing<L> {
         self.bound.value(model, states, ids, ctx)
     }
 
-    fn children_listing(&mut self) -> Option<&mut dyn ListsChildren<P>> {
-        Some(self)
-    }
-}
-
-impl<P: Pomdp, L: LowerBound<P>> ListsChildren<P> for Listing<L> {
-    fn value_with_children(
+    fn value_listing_children(
         &mut self,
         model: &P,
         states: &[P::State],
@@ -96,13 +90,9 @@ impl<P: Pomdp, L: LowerBound<P>> ListsChildren<P> for Listing<L> {
         children: &mut ChildBounds<P::Obs>,
     ) -> crate::Result<ValuedAction> {
         self.calls += 1;
-        let v = match self.bound.children_listing() {
-            Some(listing) => listing.value_with_children(model, states, ids, ctx, children)?,
-            None => {
-                children.clear();
-                self.bound.value(model, states, ids, ctx)?
-            }
-        };
+        let v = self
+            .bound
+            .value_listing_children(model, states, ids, ctx, children)?;
         if self.lists == Lists::ChildrenOnly {
             for c in &mut children.nodes {
                 c.n_children = 0;

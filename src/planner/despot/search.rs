@@ -224,19 +224,13 @@ where
             }
             // The built-in rollout lists its descendants' bounds on the way; any other bound
             // is simply evaluated.
-            None => match self.lower.children_listing() {
-                Some(listing) => listing.value_with_children(
-                    model,
-                    states,
-                    ids,
-                    &ctx,
-                    &mut self.new_child_bounds,
-                )?,
-                None => {
-                    self.new_child_bounds.clear();
-                    self.lower.value(model, states, ids, &ctx)?
-                }
-            },
+            None => self.lower.value_listing_children(
+                model,
+                states,
+                ids,
+                &ctx,
+                &mut self.new_child_bounds,
+            )?,
         };
         if !lb.value.is_finite() {
             return Err(Error::NonFiniteBound {
