@@ -3,7 +3,7 @@ importance queries that `cargo bench --bench inference` times (`importance_5000_
 `importance_5000_see_up`): the distribution of the next cell with its standard errors, under
 do(a = UP) and given a = UP.
 
-Run by scripts/compare_pyro.sh, beside examples/query_timing.rs, which times our side in the
+Run by scripts/compare_pyro.sh, beside benches/query_timing.rs, which times our side in the
 same batches; alone: `python pyro_gridworld.py BATCHES QUERIES_PER_BATCH`.
 Prints one line per query kind: `pyro <kind> <median ms per query> <min> <max>`, after a check
 that both queries agree with the exact answers (P(goal | do(UP)) = 0.73, P(goal | UP) = 0.2119).

@@ -1,5 +1,5 @@
 //! Scoring GridWorldConfounded episodes: how they ended, which way the robot went, and the
-//! stationary policy a planner executes. Included by the example and by `tests/causal.rs`.
+//! stationary policy a planner executes. Included by the example and by `tests/causal/bridge.rs`.
 
 use cardespot::Result;
 use cardespot::models::gridworld::{Grid, Outcome, Pos};

@@ -1,6 +1,6 @@
 //! The learning experiment's scores (the paper's section IV-B): the closed-form MAP, the
 //! relative-transition tables of Fig. 3, the transition KL and the data's entropy. Included
-//! by the example and by `tests/learn.rs`.
+//! by the example and by `tests/ppl/learn.rs`.
 
 use cardespot::infer::Infer;
 use cardespot::learn::{FittedParam, Grouped, Params, SupportKind, WithParams};

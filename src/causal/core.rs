@@ -1,7 +1,7 @@
 //! [`Bridge`]: a causal problem validated and resolved against its step's graph, shared by both
-//! back-ends. It runs the step SCM (under an inference runner, or sampled with a stream) and
-//! answers the planner's hooks (rollout action, legality, a state's upper bound) from the
-//! problem.
+//! back-ends. It samples the step SCM with a stream (the sampled back-end; the tabulated one
+//! runs it under the inference runners through `run::StepModel`) and answers the planner's
+//! hooks (rollout action, legality, a state's upper bound) from the problem.
 
 use crate::causal::run::{Query, RunOutcome, run_query};
 use crate::causal::sites::{Sites, resolve};

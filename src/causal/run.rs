@@ -11,6 +11,7 @@
 
 use std::any::Any;
 
+use crate::causal::core::Outcome;
 use crate::causal::sites::Sites;
 use crate::causal::step::Spec;
 use crate::dist::Distribution;
@@ -90,6 +91,20 @@ fn wrong_type(role: &'static str, addr: Addr, expected: &'static str, got: &'sta
         site: addr.to_string(),
         expected,
         got,
+    }
+}
+
+/// The step's own handlers set the action site (`step.intervene(..)` on it): the bridge could
+/// not set the planner's action, and the reward and observation would be of another action.
+#[cold]
+#[inline(never)]
+fn own_intervention(addr: Addr) -> Error {
+    Error::InvalidConfig {
+        param: "action",
+        reason: format!(
+            "the step intervenes on its own action site `{addr}`: the causal bridge sets the \
+             action (do(A = a)) itself; drop the step's own intervention on it"
+        ),
     }
 }
 
@@ -216,8 +231,8 @@ where
             };
             if let ActionMode::Condition(_) = self.mode {
                 msg.set_value(v, ValueSource::Evidence);
-            } else {
-                msg.intervene(v);
+            } else if !msg.intervene(v) {
+                return Err(own_intervention(msg.addr));
             }
         }
         Ok(())
@@ -384,9 +399,6 @@ where
         Ok(out)
     }
 }
-
-/// A run's outcome for problem `P`.
-type Outcome<P> = RunOutcome<<P as Spec>::State, <P as Spec>::Obs, <P as Spec>::Action>;
 
 /// The outcome of a run to `next` whose bridge sites `cap` captured.
 #[inline(always)]

@@ -16,11 +16,17 @@ use crate::value::Category;
 /// builder that implements it): read it with interventional, observational or counterfactual
 /// semantics and build a planner's model from it.
 ///
-/// Name it in a function that returns a problem, by its state, action and observation types:
+/// Name it in a function that returns a problem, by its three associated types:
 /// `fn ward(w: &Ward) -> impl CausalStep<State = Patient, Action = Care, Obs = Reading> + '_`.
-/// `State` is the SCM's return type (tabulated models also need it `Eq + Hash + Ord`; sampled
-/// ones need nothing more, a continuous pose is fine), `Action` the action site's type and
-/// `Obs` the observation's. Users do not implement it.
+///
+/// - `State`: the SCM's return type, `Clone + Debug + Send + Sync` (a tabulated model also
+///   needs it `Eq + Hash + Ord`; a sampled one nothing more: a continuous pose is fine);
+/// - `Action`: the action site's type, a `#[derive(Category)]` enum;
+/// - `Obs`: the observation's type, `Copy + Eq + Hash + Debug`.
+///
+/// They are declared by the crate-private description the trait extends, which is why this
+/// page lists only the three readings; users do not implement it (every `CausalProblem`
+/// whose action, observation and reward are given does).
 pub trait CausalStep: Spec {
     /// Interventional semantics, P(S′, Z | S, do(A = a)): CAR-DESPOT's model.
     fn interventional(&self) -> PomdpBuilder<'_, Self, Interventional> {

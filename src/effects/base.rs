@@ -37,8 +37,7 @@ pub const DEFAULT_MAX_SITES: usize = 1_000_000;
 /// The sites one execution of a model has visited, against a limit: a guard against a loop of
 /// sites that never ends. Every base runner counts each visit first ([`visit`](Self::visit))
 /// and checks the count once an execution ends, pruned or not: [`finish`](Self::finish), or
-/// [`check`](Self::check) after its own handling of pruning (importance sampling, the
-/// bridge's step sampler).
+/// [`check`](Self::check) after its own handling of pruning (importance sampling).
 ///
 /// Only a site visited with an index can be visited without bound: a site in a loop must
 /// carry an index (`#[model]` requires it; a hand-written [`Model`](crate::effects::Model)

@@ -363,3 +363,30 @@ fn a_posterior_after_an_impossible_observation_is_an_error() {
         "{e:?}"
     );
 }
+
+#[test]
+fn a_step_that_intervenes_on_its_own_action_is_an_error() {
+    // The bridge sets the action itself: a step that forces it too would plan with one action
+    // and score the reward of another.
+    let p = CausalProblem::new(|s: &bool| chain_step(*s).intervene(values! { a => Act::Stay }))
+        .action::<Act>("a")
+        .observe(|_s, _a, n: &bool| *n)
+        .reward(|_s, _a, n: &bool| if *n { 1.0 } else { 0.0 })
+        .terminal(|n: &bool| *n)
+        .initial_belief([(false, 1.0)])
+        .discount(0.9);
+    let e = p
+        .interventional()
+        .tabulate([false])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("intervenes on its own action site `a`"), "{e}");
+    // A sampled model meets it when it probes every action at build time.
+    let e = p
+        .reward_range(0.0, 1.0)
+        .interventional()
+        .sampled()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("intervenes on its own action site `a`"), "{e}");
+}

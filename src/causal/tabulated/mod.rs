@@ -278,7 +278,9 @@ where
         + Markov
         + Reading<State<P::State, P::Action> = P::State, Obs<P::Obs, P::Action> = P::Obs>,
 {
-    /// The outcomes of action `a` from `s`: P(S′, Z | s, ·) under the model's semantics.
+    /// The outcomes of action `a` from `s`: P(S′, Z | s, ·) under the model's semantics
+    /// (interventional or observational; a counterfactual model's `transition` also takes the
+    /// felt reflex).
     ///
     /// # Errors
     /// [`Error::UnknownState`] for a state that was not tabulated.
@@ -292,7 +294,7 @@ where
     }
 
     /// The exact posterior of `belief` after doing `a` and observing `z`, under the model's
-    /// semantics: Bayes' rule over the tables ([`ExactUpdater`] with a typed action and
+    /// semantics (interventional or observational): Bayes' rule over the tables ([`ExactUpdater`] with a typed action and
     /// nothing else to pass). What a CAR and an OAR planner believe after the same step.
     ///
     /// # Errors

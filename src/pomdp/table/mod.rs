@@ -12,6 +12,8 @@ mod rows;
 use std::fmt::Debug;
 use std::hash::Hash;
 
+use ahash::AHashMap;
+
 use crate::error::{Error, Result};
 use crate::pomdp::finite::{ExplicitPomdp, FinitePomdp, JointOutcome, Transition};
 use crate::pomdp::model::{Pomdp, Step, ValuedAction, check_action};
@@ -88,16 +90,32 @@ where
     }
 
     /// The tables of `model`: its states in index order, the joint outcomes of every state and
-    /// action, its initial belief and γ. (Hooks such as a rollout policy or legal actions are
-    /// not tables and are not kept.)
+    /// action, its initial belief and γ. The model's hooks are not tables and are not kept (a
+    /// rollout policy, legal actions, a state's upper bound, `mdp_action_relevant`).
     ///
     /// # Errors
     /// As [`TableBuilder::build`]: a model whose outcomes do not sum to 1, lead to a state it
-    /// does not enumerate, or have non-finite rewards.
+    /// does not enumerate, or have non-finite rewards; and [`Error::InvalidConfig`] for a model
+    /// that observes its start state ([`Pomdp::initial_obs`], as a counterfactual planner feels
+    /// its first reflex), which a table does not hold.
     pub fn from_explicit<P>(model: &P) -> Result<Self>
     where
         P: ExplicitPomdp<State = S, Obs = Z>,
     {
+        if let Some((s, _)) = model
+            .initial_belief()
+            .iter()
+            .find(|(s, _)| model.initial_obs(s).is_some())
+        {
+            return Err(Error::InvalidConfig {
+                param: "model",
+                reason: format!(
+                    "the model observes its start state {s:?} before the first step (initial_obs); \
+                     a table POMDP has no initial observation, so planning on it would not be \
+                     planning on the model"
+                ),
+            });
+        }
         let mut b = Self::builder(model.num_actions(), model.discount());
         let mut out = Vec::new();
         for i in 0..model.num_states() {
@@ -214,6 +232,7 @@ where
                 ));
             };
             let mut sum = 0.0;
+            let mut terminal_of = AHashMap::new();
             for o in *outcomes {
                 if !(o.prob.is_finite() && o.prob >= 0.0) {
                     return Err(bad(
@@ -230,6 +249,15 @@ where
                         format!(
                             "the row of {s:?} and action {a} has reward {} for {:?}: rewards must be finite",
                             o.reward, o.next
+                        ),
+                    ));
+                }
+                if *terminal_of.entry(&o.next).or_insert(o.terminal) != o.terminal {
+                    return Err(bad(
+                        "row",
+                        format!(
+                            "the row of {s:?} and action {a} has {:?} both as a terminal successor and as one that goes on: a successor ends the episode or it does not",
+                            o.next
                         ),
                     ));
                 }

@@ -165,9 +165,11 @@ impl<S, Z> Rows<S, Z> {
 }
 
 impl<S: Clone + Eq, Z: Copy + Eq> Rows<S, Z> {
-    /// Row `r` summed over the observation, appended to `out`: one transition per run of equal
-    /// successors (rows sorted by successor have one per successor), with the mean reward,
-    /// each successor as `state(next)`.
+    /// Row `r` summed over the observation, appended to `out`: one transition per run of
+    /// adjacent outcomes with the same successor (rows sorted by successor have one per
+    /// successor; a successor met again later gets another), with the mean reward, each
+    /// successor as `state(next)`. A successor is terminal in every outcome or in none (the
+    /// table's builder and the causal compiler ensure it).
     pub(crate) fn transitions_map<T>(
         &self,
         r: usize,

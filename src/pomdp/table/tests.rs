@@ -241,6 +241,12 @@ fn bad_tables_are_refused_naming_the_row() {
         },
         "γ must lie",
     );
+    refused(
+        &|b| {
+            b.rows[1].2[1].terminal = true;
+        },
+        "both as a terminal successor and as one that goes on",
+    );
     // A terminal successor needs no row of its own.
     let mut b = TablePomdp::builder(1, 0.9);
     let mut end = outcome("end", false, 1.0, 1.0);
@@ -248,4 +254,23 @@ fn bad_tables_are_refused_naming_the_row() {
     b.row("a", 0, [end]).initial_belief([("a", 1.0)]);
     let t = b.build().unwrap();
     assert!(t.step(&"a", 0, &mut stream(0, 0, 0)).unwrap().terminal);
+}
+
+#[test]
+fn a_model_that_observes_its_start_is_not_tabulated() {
+    // A counterfactual planner feels its first reflex: a table would drop that observation.
+    use crate::causal::CausalStep;
+    use crate::models::gridworld::{Grid, grid_problem, grid_step};
+    let world = Grid::paper();
+    let problem = grid_problem(&world, |s: &crate::models::gridworld::Pos| {
+        grid_step(&world, *s)
+    });
+    let cf = problem.counterfactual().tabulate(world.cells()).unwrap();
+    let e = TablePomdp::from_explicit(&cf).unwrap_err().to_string();
+    assert!(e.contains("observes its start state"), "{e}");
+    let car = problem.interventional().tabulate(world.cells()).unwrap();
+    let table = TablePomdp::from_explicit(&car).unwrap();
+    let a = exact::solve_pomdp(&car, 4, 1_000_000).unwrap().value;
+    let b = exact::solve_pomdp(&table, 4, 1_000_000).unwrap().value;
+    assert_eq!(a.to_bits(), b.to_bits());
 }
