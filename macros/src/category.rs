@@ -47,6 +47,7 @@ fn expand_enum(input: &DeriveInput) -> syn::Result<TokenStream> {
         idents.push(v.ident.clone());
         labels.push(label);
     }
+    let krate = crate::krate::from_attrs(&input.attrs, "category")?;
     let name = &input.ident;
     let vis = &input.vis;
     let name_str = name.to_string();
@@ -59,8 +60,8 @@ fn expand_enum(input: &DeriveInput) -> syn::Result<TokenStream> {
         impl #name {
             // One static, so that a value of this type is recognised by its address first.
             #[doc(hidden)]
-            const __CARDESPOT_TYPE: &'static ::cardespot::value::FiniteType = {
-                static TYPE: ::cardespot::value::FiniteType = ::cardespot::value::FiniteType {
+            const __CARDESPOT_TYPE: &'static #krate::value::FiniteType = {
+                static TYPE: #krate::value::FiniteType = #krate::value::FiniteType {
                     name: #name_str,
                     labels: &[#(#labels),*],
                 };
@@ -72,46 +73,46 @@ fn expand_enum(input: &DeriveInput) -> syn::Result<TokenStream> {
             /// The value's label: its variant's name, or its `#[category(label = "...")]`.
             #[inline]
             #vis fn label(self) -> &'static str {
-                Self::__CARDESPOT_TYPE.labels[::cardespot::value::Category::index(self)]
+                Self::__CARDESPOT_TYPE.labels[#krate::value::Category::index(self)]
             }
         }
-        impl ::cardespot::value::SiteValue for #name {
+        impl #krate::value::SiteValue for #name {
             const TYPE_NAME: &'static str = #name_str;
             #[inline]
-            fn to_value(&self) -> ::cardespot::value::Value {
-                ::cardespot::value::Value::Finite {
-                    index: ::cardespot::value::Category::index(*self) as u32,
+            fn to_value(&self) -> #krate::value::Value {
+                #krate::value::Value::Finite {
+                    index: #krate::value::Category::index(*self) as u32,
                     ty: Self::__CARDESPOT_TYPE,
                 }
             }
             #[inline]
-            fn from_value(value: &::cardespot::value::Value) -> ::core::option::Option<Self> {
+            fn from_value(value: &#krate::value::Value) -> ::core::option::Option<Self> {
                 match value {
-                    ::cardespot::value::Value::Finite { index, ty }
+                    #krate::value::Value::Finite { index, ty }
                         if ::core::ptr::eq(*ty, Self::__CARDESPOT_TYPE)
                             || (ty.name == #name_str && ty.labels.len() == #count) =>
                     {
-                        <Self as ::cardespot::value::Category>::from_index(*index as usize)
+                        <Self as #krate::value::Category>::from_index(*index as usize)
                     }
                     _ => ::core::option::Option::None,
                 }
             }
         }
-        impl ::cardespot::value::Packed for #name {
+        impl #krate::value::Packed for #name {
             const TYPE_NAME: &'static str = #name_str;
             const BITS: u32 = #bits;
             #[inline]
             fn pack(&self) -> u128 {
-                ::cardespot::value::Category::index(*self) as u128
+                #krate::value::Category::index(*self) as u128
             }
             #[inline]
             fn unpack(code: u128) -> ::core::option::Option<Self> {
-                <Self as ::cardespot::value::Category>::from_index(
+                <Self as #krate::value::Category>::from_index(
                     usize::try_from(code).ok()?,
                 )
             }
         }
-        impl ::cardespot::value::Category for #name {
+        impl #krate::value::Category for #name {
             const COUNT: ::core::option::Option<usize> = ::core::option::Option::Some(#count);
             #[inline]
             fn index(self) -> usize {

@@ -8,6 +8,7 @@
 mod category;
 mod deps;
 mod derive;
+mod krate;
 mod model;
 mod site;
 mod site_value;
@@ -20,6 +21,9 @@ use proc_macro::TokenStream;
 /// The function then returns the model, a `Copy` struct holding the arguments, whose type is
 /// the function's name in CamelCase (`grid_step` → `GridStep`); `#[model(name = StepModel)]`
 /// names it otherwise, for a module that already has a type of the default name.
+/// `#[model(crate = "path")]` says where `cardespot` is when it is not `::cardespot` (a renamed
+/// dependency, or a crate that re-exports it); the derives take `#[category(crate = "path")]`
+/// and `#[site_value(crate = "path")]` on the type.
 #[proc_macro_attribute]
 pub fn model(attr: TokenStream, item: TokenStream) -> TokenStream {
     model::expand(attr.into(), item.into()).into()
@@ -51,7 +55,10 @@ pub fn derive_category(input: TokenStream) -> TokenStream {
 /// struct Cell { x: i32, y: i32 }
 /// let c = sample!(Delta::new(Cell { x: 1, y: 2 }));
 /// ```
-#[proc_macro_derive(SiteValue)]
+#[proc_macro_derive(SiteValue, attributes(site_value))]
 pub fn derive_site_value(input: TokenStream) -> TokenStream {
     site_value::expand(input.into()).into()
 }
+
+#[cfg(test)]
+mod crate_path_tests;

@@ -17,6 +17,7 @@ fn expand_struct(input: &DeriveInput) -> syn::Result<TokenStream> {
             "`SiteValue` can be derived for a struct; for a fieldless enum, derive `Category`",
         ));
     };
+    let krate = crate::krate::from_attrs(&input.attrs, "site_value")?;
     let name = &input.ident;
     let name_str = name.to_string();
     let field_types: Vec<&syn::Type> = data.fields.iter().map(|f| &f.ty).collect();
@@ -24,7 +25,10 @@ fn expand_struct(input: &DeriveInput) -> syn::Result<TokenStream> {
     // reported once, there.
     let types: Vec<TokenStream> = field_types
         .iter()
-        .map(|t| quote_spanned!(t.span()=> <#t as ::cardespot::value::Packed>))
+        .map(|t| {
+            let krate = crate::krate::at(&krate, t.span());
+            quote_spanned!(t.span()=> <#t as #krate::value::Packed>)
+        })
         .collect();
     let temps: Vec<_> = (0..types.len())
         .map(|i| format_ident!("__f{}", i))
@@ -52,23 +56,23 @@ fn expand_struct(input: &DeriveInput) -> syn::Result<TokenStream> {
     Ok(quote! {
         impl #name {
             #[doc(hidden)]
-            const __CARDESPOT_RECORD: &'static ::cardespot::value::RecordType = {
-                static TYPE: ::cardespot::value::RecordType = ::cardespot::value::RecordType {
+            const __CARDESPOT_RECORD: &'static #krate::value::RecordType = {
+                static TYPE: #krate::value::RecordType = #krate::value::RecordType {
                     name: #name_str,
-                    id: ::cardespot::value::type_id_of::<#name>,
-                    fmt: ::cardespot::value::fmt_code::<#name>,
+                    id: #krate::value::type_id_of::<#name>,
+                    fmt: #krate::value::fmt_code::<#name>,
                 };
                 &TYPE
             };
         }
-        impl ::cardespot::value::Packed for #name {
+        impl #krate::value::Packed for #name {
             const TYPE_NAME: &'static str = #name_str;
             const BITS: u32 = 0 #(+ #types::BITS)*;
             #[inline]
             fn pack(&self) -> u128 {
                 let __code: u128 = 0;
                 #(
-                    let __code = ::cardespot::value::push_field(
+                    let __code = #krate::value::push_field(
                         __code,
                         #types::BITS,
                         #types::pack(&#accesses),
@@ -82,7 +86,7 @@ fn expand_struct(input: &DeriveInput) -> syn::Result<TokenStream> {
                 let mut __code = code;
                 #(
                     let #rev_temps = #rev_types::unpack(
-                        ::cardespot::value::pop_field(
+                        #krate::value::pop_field(
                             &mut __code,
                             #rev_types::BITS,
                         ),
@@ -95,25 +99,25 @@ fn expand_struct(input: &DeriveInput) -> syn::Result<TokenStream> {
             }
         }
         const _: () = ::core::assert!(
-            <#name as ::cardespot::value::Packed>::BITS <= 128,
+            <#name as #krate::value::Packed>::BITS <= 128,
             #too_wide
         );
-        impl ::cardespot::value::SiteValue for #name {
+        impl #krate::value::SiteValue for #name {
             const TYPE_NAME: &'static str = #name_str;
             #[inline]
-            fn to_value(&self) -> ::cardespot::value::Value {
-                ::cardespot::value::Value::Record {
-                    code: ::cardespot::value::Packed::pack(self),
+            fn to_value(&self) -> #krate::value::Value {
+                #krate::value::Value::Record {
+                    code: #krate::value::Packed::pack(self),
                     ty: Self::__CARDESPOT_RECORD,
                 }
             }
             #[inline]
-            fn from_value(value: &::cardespot::value::Value) -> ::core::option::Option<Self> {
+            fn from_value(value: &#krate::value::Value) -> ::core::option::Option<Self> {
                 match value {
-                    ::cardespot::value::Value::Record { code, ty }
+                    #krate::value::Value::Record { code, ty }
                         if ty.same_type(Self::__CARDESPOT_RECORD) =>
                     {
-                        <Self as ::cardespot::value::Packed>::unpack(*code)
+                        <Self as #krate::value::Packed>::unpack(*code)
                     }
                     _ => ::core::option::Option::None,
                 }

@@ -26,7 +26,7 @@ fn fallible(k: usize) -> Result<usize> {
     let p = helper_prob(k);
     let x = sample!("coin" => Bernoulli::new(p)?);
     if k > 9 {
-        return Err(Error::Model(format!("k = {k} is too large")));
+        return Err(Error::model(format!("k = {k} is too large")));
     }
     Ok(usize::from(x) + k)
 }
@@ -263,4 +263,51 @@ fn a_derived_category_lists_its_values_and_labels() {
     // The label is the one a value shows in query results.
     let v = Weather::Drizzle.to_value();
     assert_eq!(v.to_string(), "light rain");
+}
+
+/// A crate that re-exports `cardespot` to its own users, as a robotics framework would.
+mod framework {
+    pub(super) use cardespot as causal;
+}
+
+/// The macro and derives used through a re-export and a renamed path (`crate = "..."`), with no
+/// `cardespot` import in scope: the model runs and answers as the plain one does.
+mod through_a_reexport {
+    use super::framework::causal as cd;
+    use cd::dist::{Bernoulli, Categorical};
+
+    #[derive(cd::Category, Clone, Copy, Debug, PartialEq)]
+    #[category(crate = "cd")]
+    pub(super) enum Door {
+        Left,
+        Right,
+    }
+
+    #[derive(cd::SiteValue, Clone, Copy, Debug, PartialEq)]
+    #[site_value(crate = "cd")]
+    pub(super) struct Pick {
+        pub(super) door: Door,
+        pub(super) sure: bool,
+    }
+
+    #[cd::model(crate = "cd")]
+    pub(super) fn guess() -> Pick {
+        let door: usize = sample!("door" => Categorical::new(&[0.3, 0.7])?);
+        let sure = sample!("sure" => Bernoulli::new(if door == 1 { 0.9 } else { 0.2 })?);
+        let d = if door == 1 { Door::Right } else { Door::Left };
+        Pick { door: d, sure }
+    }
+}
+
+#[test]
+fn the_macros_work_through_a_renamed_reexport() {
+    use through_a_reexport::{Door, guess};
+    let q = guess().enumerate().unwrap();
+    // P(sure) = 0.3 · 0.2 + 0.7 · 0.9 = 0.69; P(Right | sure) = 0.63 / 0.69.
+    assert!((q.probability(|g| g.sure) - 0.69).abs() < 1e-12);
+    let right_and_sure = q.probability(|g| g.sure && g.door == Door::Right);
+    assert!((right_and_sure / 0.69 - 0.63 / 0.69).abs() < 1e-12);
+    let m = guess().condition(values! { sure => true });
+    let post = m.enumerate().unwrap();
+    assert!((post.probability(|g| g.door == Door::Right) - 0.63 / 0.69).abs() < 1e-12);
 }

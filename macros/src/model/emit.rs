@@ -80,6 +80,7 @@ fn result_ok_type(ty: &Type) -> Option<Type> {
 pub(super) fn expand_fn(
     mut func: ItemFn,
     type_name: Option<Ident>,
+    krate: syn::Path,
 ) -> Result<TokenStream, Vec<syn::Error>> {
     let mut errors = Vec::new();
     let sig = &func.sig;
@@ -157,7 +158,13 @@ pub(super) fn expand_fn(
     let handler = Ident::new("__cardespot_handler", Span::mixed_site());
 
     let args = fields.iter().map(|(i, _, _)| i.to_string()).collect();
-    let mut rw = Rewriter::new(args, handler.clone(), sites_static.clone(), !fallible);
+    let mut rw = Rewriter::new(
+        args,
+        handler.clone(),
+        sites_static.clone(),
+        !fallible,
+        krate.clone(),
+    );
     // The body's own scope stays open until its tail expression's dependencies are read.
     rw.env.push();
     rw.visit_stmts(&mut func.block);
@@ -209,22 +216,23 @@ pub(super) fn expand_fn(
     let field_names: Vec<&Ident> = fields.iter().map(|(i, _, _)| i).collect();
     let unpack = fields.iter().map(|(i, t, m)| {
         let mt = if *m { quote!(mut) } else { quote!() };
-        quote_spanned!(t.span()=> let #mt #i: #t = ::cardespot::__private::argument(&self.#i);)
+        let krate = crate::krate::at(&krate, t.span());
+        quote_spanned!(t.span()=> let #mt #i: #t = #krate::__private::argument(&self.#i);)
     });
 
     let site_infos = rw.sites.iter().map(|s| {
         let name = &s.name;
         let kind = match s.kind {
-            SiteMacro::Observe => quote!(::cardespot::__private::SiteKind::Observe),
-            SiteMacro::Sample => quote!(::cardespot::__private::SiteKind::Sample),
-            SiteMacro::Param => quote!(::cardespot::__private::SiteKind::Param),
+            SiteMacro::Observe => quote!(#krate::__private::SiteKind::Observe),
+            SiteMacro::Sample => quote!(#krate::__private::SiteKind::Sample),
+            SiteMacro::Param => quote!(#krate::__private::SiteKind::Param),
         };
         let indexed = s.indexed;
         let arity = s.arity;
         let parents = s.deps.sites.iter();
         let args = s.deps.args.iter();
         quote! {
-            ::cardespot::__private::SiteInfo {
+            #krate::__private::SiteInfo {
                 name: #name,
                 kind: #kind,
                 indexed: #indexed,
@@ -272,19 +280,19 @@ pub(super) fn expand_fn(
 
         #[doc(hidden)]
         #[allow(non_upper_case_globals)]
-        static #sites_static: [::cardespot::__private::SiteInfo; #n_sites] = [#(#site_infos),*];
+        static #sites_static: [#krate::__private::SiteInfo; #n_sites] = [#(#site_infos),*];
 
         #[doc(hidden)]
         #[allow(non_upper_case_globals)]
-        static #graph_static: ::cardespot::__private::Graph = ::cardespot::__private::Graph {
+        static #graph_static: #krate::__private::Graph = #krate::__private::Graph {
             model: #fn_name_str,
             arguments: &[#(#arg_names),*],
             sites: &#sites_static,
             output_parents: &[#(#out_parents),*],
         };
 
-        impl #impl_g ::cardespot::__private::ModelInfo for #struct_name #ty_g #where_c {
-            fn graph(&self) -> &'static ::cardespot::__private::Graph {
+        impl #impl_g #krate::__private::ModelInfo for #struct_name #ty_g #where_c {
+            fn graph(&self) -> &'static #krate::__private::Graph {
                 &#graph_static
             }
         }
@@ -298,15 +306,15 @@ pub(super) fn expand_fn(
             }
         }
 
-        impl #impl_g ::cardespot::__private::Model<#real_ty> for #struct_name #ty_g #where_c {
+        impl #impl_g #krate::__private::Model<#real_ty> for #struct_name #ty_g #where_c {
             type Output = #output;
 
             #[allow(unused_mut, unused_variables, unreachable_code, clippy::needless_return, clippy::let_and_return)]
             #[inline(always)]
-            fn run<__CardespotH: ::cardespot::__private::Handler<#real_ty>>(
+            fn run<__CardespotH: #krate::__private::Handler<#real_ty>>(
                 &self,
                 #handler: &mut __CardespotH,
-            ) -> ::cardespot::__private::Result<#output> {
+            ) -> #krate::__private::Result<#output> {
                 #(#unpack)*
                 #body
             }

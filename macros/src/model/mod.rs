@@ -9,15 +9,15 @@ use proc_macro2::TokenStream;
 use syn::{Expr, Ident, ItemFn};
 
 pub(crate) fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
-    let type_name = match parse_type_name(attr) {
-        Ok(n) => n,
+    let args = match parse_args(attr) {
+        Ok(a) => a,
         Err(e) => return e.to_compile_error(),
     };
     let func: ItemFn = match syn::parse2(item) {
         Ok(f) => f,
         Err(e) => return e.to_compile_error(),
     };
-    match emit::expand_fn(func, type_name) {
+    match emit::expand_fn(func, args.name, args.krate) {
         Ok(t) => t,
         Err(errors) => {
             let mut out = TokenStream::new();
@@ -29,26 +29,46 @@ pub(crate) fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
     }
 }
 
-/// The optional `name = TypeName` argument: the model type's name.
-fn parse_type_name(attr: TokenStream) -> syn::Result<Option<Ident>> {
+/// The attribute's optional arguments.
+struct ModelArgs {
+    /// `name = TypeName`: the model type's name.
+    name: Option<Ident>,
+    /// `crate = "path"`: where the `cardespot` crate is (a renamed dependency, a crate that
+    /// re-exports it).
+    krate: syn::Path,
+}
+
+/// `#[model]`, `#[model(name = TypeName)]`, `#[model(crate = "path")]` or both, comma-separated.
+fn parse_args(attr: TokenStream) -> syn::Result<ModelArgs> {
+    let usage = "`#[model]` takes two optional arguments, `#[model(name = TypeName, crate = \"path\")]`: \
+                 the name of the model's type (by default the function's name in CamelCase, \
+                 which clashes with a type of that name in the same module), and the path of \
+                 the `cardespot` crate (for a renamed dependency or a crate that re-exports it)";
+    let mut args = ModelArgs {
+        name: None,
+        krate: crate::krate::default_path(),
+    };
     if attr.is_empty() {
-        return Ok(None);
+        return Ok(args);
     }
-    let usage = "`#[model]` takes one optional argument, `#[model(name = TypeName)]`: the name \
-                 of the model's type (by default the function's name in CamelCase, which clashes \
-                 with a type of that name in the same module)";
-    let meta: syn::MetaNameValue =
-        syn::parse2(attr.clone()).map_err(|_| syn::Error::new_spanned(&attr, usage))?;
-    if !meta.path.is_ident("name") {
-        return Err(syn::Error::new_spanned(&meta.path, usage));
-    }
-    match &meta.value {
-        Expr::Path(p) if p.qself.is_none() => p
-            .path
-            .get_ident()
-            .cloned()
-            .map(Some)
-            .ok_or_else(|| syn::Error::new_spanned(&meta.value, usage)),
-        other => Err(syn::Error::new_spanned(other, usage)),
-    }
+    let parser = syn::meta::parser(|meta| {
+        if meta.path.is_ident("name") {
+            let value: Expr = meta.value()?.parse()?;
+            args.name = match &value {
+                Expr::Path(p) if p.qself.is_none() => p.path.get_ident().cloned(),
+                _ => None,
+            };
+            if args.name.is_none() {
+                return Err(syn::Error::new_spanned(&value, usage));
+            }
+            Ok(())
+        } else if meta.path.is_ident("crate") {
+            args.krate = crate::krate::parse_value(&meta)?;
+            Ok(())
+        } else {
+            Err(meta.error(usage))
+        }
+    });
+    syn::parse::Parser::parse2(parser, attr)?;
+    Ok(args)
 }

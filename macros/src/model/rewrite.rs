@@ -35,6 +35,9 @@ pub(super) struct Rewriter {
     pub(super) handler: Ident,
     pub(super) sites_static: Ident,
     pub(super) pending_name: Option<(String, Span)>,
+    /// The path of the `cardespot` crate in the generated code (`::cardespot` unless
+    /// `#[model(crate = "...")]` says otherwise).
+    pub(super) krate: syn::Path,
 }
 
 impl Rewriter {
@@ -46,6 +49,7 @@ impl Rewriter {
         handler: Ident,
         sites_static: Ident,
         rewrite_returns: bool,
+        krate: syn::Path,
     ) -> Self {
         Rewriter {
             env: Env::new(args),
@@ -59,6 +63,7 @@ impl Rewriter {
             handler,
             sites_static,
             pending_name: None,
+            krate,
         }
     }
 }

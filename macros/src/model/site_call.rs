@@ -44,14 +44,17 @@ impl SiteMacro {
 /// The arguments of `param!`: `param!(prior = DIST)`, a parameter with a prior (drawn from it
 /// outside learning); `param!(init)` or `param!(init, support)`, a site whose distribution is
 /// `Param`. Addresses as in `sample!`.
-fn param_args(mac: &syn::Macro) -> syn::Result<SiteArgs> {
+fn param_args(mac: &syn::Macro, krate: &syn::Path) -> syn::Result<SiteArgs> {
     match mac.parse_body::<SampleArgs>() {
         Ok(SampleArgs(mut a)) => {
             a.dist = match a.dist {
                 Expr::Assign(assign) if is_prior(&assign.left) => *assign.right,
-                init => syn::parse_quote_spanned! {init.span()=>
-                    ::cardespot::dist::Param::real(#init)?
-                },
+                init => {
+                    let krate = crate::krate::at(krate, init.span());
+                    syn::parse_quote_spanned! {init.span()=>
+                        #krate::dist::Param::real(#init)?
+                    }
+                }
             };
             Ok(a)
         }
@@ -60,8 +63,9 @@ fn param_args(mac: &syn::Macro) -> syn::Result<SiteArgs> {
             .map(|ObserveArgs(mut a)| {
                 let init = a.dist;
                 let support = a.value.take();
+                let krate = crate::krate::at(krate, init.span());
                 a.dist = syn::parse_quote_spanned! {init.span()=>
-                    ::cardespot::dist::Param::new(#init, #support)?
+                    #krate::dist::Param::new(#init, #support)?
                 };
                 a
             })
@@ -99,12 +103,13 @@ impl Rewriter {
 
     /// Replaces a `sample!`/`observe!`/`param!` invocation with the call into the handler.
     pub(super) fn site_expr(&mut self, mac: &syn::Macro, kind: SiteMacro) -> Option<Expr> {
+        let krate = self.krate.clone();
         let pending = self.pending_name.take();
         let observe = kind == SiteMacro::Observe;
         let parsed: syn::Result<SiteArgs> = if observe {
             mac.parse_body::<ObserveArgs>().map(|a| a.0)
         } else if kind == SiteMacro::Param {
-            param_args(mac)
+            param_args(mac, &self.krate)
         } else {
             mac.parse_body::<SampleArgs>().map(|a| a.0)
         };
@@ -198,14 +203,16 @@ impl Rewriter {
         let h = &self.handler;
         let sites = &self.sites_static;
         let index = if index_exprs.is_empty() {
-            quote!(::cardespot::__private::Index::NONE)
+            quote!(#krate::__private::Index::NONE)
         } else {
             let comps = index_exprs.iter().map(|e| {
-                quote_spanned!(e.span()=> ::cardespot::__private::IndexComponent::component(#e))
+                let krate = crate::krate::at(&krate, e.span());
+                quote_spanned!(e.span()=> #krate::__private::IndexComponent::component(#e))
             });
-            quote!(::cardespot::__private::index(&#sites[#i], &[#(#comps),*])?)
+            quote!(#krate::__private::index(&#sites[#i], &[#(#comps),*])?)
         };
         let dist = &args.dist;
+        let krate_at_dist = crate::krate::at(&krate, dist.span());
         // `Dist::new(..)?`, the usual form: a constructor error is returned naming the site.
         let dist_value = match dist {
             Expr::Try(t) => {
@@ -214,7 +221,7 @@ impl Rewriter {
                     match #inner {
                         ::core::result::Result::Ok(d) => d,
                         ::core::result::Result::Err(e) => {
-                            return ::core::result::Result::Err(::cardespot::__private::at_site(
+                            return ::core::result::Result::Err(#krate_at_dist::__private::at_site(
                                 e,
                                 &#sites[#i],
                                 __cardespot_ix,
@@ -230,7 +237,7 @@ impl Rewriter {
                 {
                     let __cardespot_ix = #index;
                     let __cardespot_d = #dist_value;
-                    ::cardespot::__private::observe(&mut *#h, &#sites[#i], __cardespot_ix, __cardespot_d, #value)?
+                    #krate_at_dist::__private::observe(&mut *#h, &#sites[#i], __cardespot_ix, __cardespot_d, #value)?
                 }
             }
         } else {
@@ -238,7 +245,7 @@ impl Rewriter {
                 {
                     let __cardespot_ix = #index;
                     let __cardespot_d = #dist_value;
-                    ::cardespot::__private::sample(&mut *#h, &#sites[#i], __cardespot_ix, __cardespot_d)?
+                    #krate_at_dist::__private::sample(&mut *#h, &#sites[#i], __cardespot_ix, __cardespot_d)?
                 }
             }
         };
