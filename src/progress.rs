@@ -23,8 +23,10 @@
 //! assert_eq!(c.0.load(Ordering::Relaxed), 3);
 //! ```
 
+#[cfg(feature = "progress")]
 use std::io::IsTerminal;
 
+#[cfg(feature = "progress")]
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// An observer of a run's progress. Every method has an empty default; the observer is shared
@@ -54,13 +56,15 @@ pub struct Quiet;
 impl Progress for Quiet {}
 
 /// A progress bar on stderr, drawn only when stderr is a terminal (so logs and CI output stay
-/// clean).
+/// clean). Feature `progress` (on by default).
+#[cfg(feature = "progress")]
 #[derive(Debug)]
 pub struct TerminalBar {
     label: String,
     bar: ProgressBar,
 }
 
+#[cfg(feature = "progress")]
 impl TerminalBar {
     /// A bar labelled `label`.
     pub fn new(label: impl Into<String>) -> Self {
@@ -71,6 +75,7 @@ impl TerminalBar {
     }
 }
 
+#[cfg(feature = "progress")]
 impl Progress for TerminalBar {
     fn start(&self, total: u64, unit: &'static str) {
         // A bar may serve several runs: each starts afresh (position, clock, visibility).
@@ -99,12 +104,13 @@ impl Progress for TerminalBar {
     }
 }
 
-/// [`TerminalBar`] labelled `label` when `show`, else [`Quiet`]: what a `progress: bool`
-/// setting of a configuration turns into.
+/// A `TerminalBar` labelled `label` when `show` (and the feature `progress` is on), else
+/// [`Quiet`]: what a `progress: bool` setting of a configuration turns into.
 pub(crate) fn terminal_or_quiet(show: bool, label: &str) -> Box<dyn Progress> {
+    #[cfg(feature = "progress")]
     if show {
-        Box::new(TerminalBar::new(label))
-    } else {
-        Box::new(Quiet)
+        return Box::new(TerminalBar::new(label));
     }
+    let _ = (show, label);
+    Box::new(Quiet)
 }

@@ -166,7 +166,7 @@ mod tests {
             let n = 20_000;
             let mut sum = 0.0;
             for _ in 0..n {
-                let x = d.sample(&mut rng);
+                let x = Distribution::<f64>::sample(&d, &mut rng);
                 assert!((0.0..=1.0).contains(&x), "{x}");
                 sum += x;
             }

@@ -167,7 +167,7 @@ mod tests {
             let n = 20_000;
             let mut sum = 0.0;
             for _ in 0..n {
-                let x = d.sample(&mut rng);
+                let x = Distribution::<f64>::sample(&d, &mut rng);
                 assert!(x >= 0.0 && x.is_finite(), "{x}");
                 sum += x;
             }

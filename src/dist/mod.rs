@@ -17,6 +17,13 @@
 //! | [`Param`] | a real (`param!`: a parameter without a prior) | its current value |
 //!
 //! [`try_array`] builds a table of them (one per parent value) from a fallible constructor.
+//!
+//! Each also implements `rand::distr::Distribution` (with the crate's own draw), so
+//! `rng.sample(&Normal::new(0.0, 1.0)?)` and `sample_iter` work as with `rand_distr`. The
+//! crate's [`Distribution`] trait is not in the prelude, so it does not shadow `rand`'s; import
+//! it (`use cardespot::dist::Distribution`) to call `log_prob` or `sample` on a distribution
+//! outside a model. [`MultivariateNormal`] and the vector site values need the `nalgebra`
+//! feature (on by default).
 
 use smallvec::SmallVec;
 
@@ -30,14 +37,16 @@ mod delta;
 mod dirichlet;
 mod error;
 mod gamma;
+#[cfg(feature = "nalgebra")]
 mod mvn;
 mod normal;
 mod param;
+mod rand_interop;
 mod table;
 mod uniform;
 mod uniform_int;
 mod validate;
-pub use validate::MAX_SHAPE;
+pub use validate::{MAX_CATEGORIES, MAX_SHAPE};
 
 pub use bernoulli::Bernoulli;
 pub use beta::Beta;
@@ -46,6 +55,7 @@ pub use delta::Delta;
 pub use dirichlet::{Dirichlet, Simplex};
 pub use error::ParamError;
 pub use gamma::Gamma;
+#[cfg(feature = "nalgebra")]
 pub use mvn::MultivariateNormal;
 pub use normal::Normal;
 pub use param::Param;

@@ -345,7 +345,9 @@ mod tests {
         let d = MultivariateNormal::new(mu, cov).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(23);
         let n = 20_000;
-        let xs: Vec<Vector2<f64>> = (0..n).map(|_| d.sample(&mut rng)).collect();
+        let xs: Vec<Vector2<f64>> = (0..n)
+            .map(|_| Distribution::<f64>::sample(&d, &mut rng))
+            .collect();
         let mean = xs.iter().sum::<Vector2<f64>>() / n as f64;
         for i in 0..2 {
             let se = (cov[(i, i)] / n as f64).sqrt();

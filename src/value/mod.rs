@@ -324,6 +324,7 @@ impl SiteValue for f64 {
 }
 
 /// A fixed-length vector of any [`Real`](crate::real::Real) scalar (data are stored as `f64`).
+#[cfg(feature = "nalgebra")]
 impl<R: crate::real::Real, const N: usize> SiteValue for nalgebra::SVector<R, N> {
     const TYPE_NAME: &'static str = "SVector<_, N>";
     fn to_value(&self) -> Value {
@@ -337,6 +338,7 @@ impl<R: crate::real::Real, const N: usize> SiteValue for nalgebra::SVector<R, N>
     }
 }
 
+#[cfg(feature = "nalgebra")]
 impl SiteValue for nalgebra::DVector<f64> {
     const TYPE_NAME: &'static str = "DVector<f64>";
     fn to_value(&self) -> Value {
