@@ -3,12 +3,25 @@
 
 /// An index into an in-memory table (planner trees, particle and transition tables, the
 /// learner's tape) as `u32`. Such a table never holds 2³² entries: at 8 bytes or more an
-/// entry that would be over 32 GiB, beyond the memory limits the planners and queries check.
+/// entry that would be over 32 GiB, beyond the memory limits the planners and queries check
+/// (and the tape checks its own, `learn::tape::MAX_NODES`). The check stays in release builds
+/// (one compare, never taken): a table past it would otherwise alias entries silently.
 #[inline(always)]
 #[allow(clippy::cast_possible_truncation)]
 pub(crate) fn id32(n: usize) -> u32 {
-    debug_assert!(u32::try_from(n).is_ok(), "table index {n} past u32");
+    if n > u32::MAX as usize {
+        past_u32(n);
+    }
     n as u32
+}
+
+#[cold]
+#[inline(never)]
+fn past_u32(n: usize) -> ! {
+    panic!(
+        "internal limit: table index {n} past u32 (a table of over 4 billion entries); please \
+         report this with the model and settings that reached it"
+    )
 }
 
 /// A `powi` exponent: a depth or digit count, at most the planners' depth limit

@@ -198,8 +198,8 @@ pub enum Error {
         /// The site.
         site: String,
     },
-    /// A file could not be read or written.
-    #[error("cannot {action} `{path}`: {message}")]
+    /// A file could not be read or written (build it with [`Error::io`]).
+    #[error("cannot {action} `{path}`: {source}")]
     Io {
         /// `read` or `write`.
         action: &'static str,
@@ -207,8 +207,9 @@ pub enum Error {
         path: String,
         /// The kind of failure (not found, permission denied, …).
         kind: std::io::ErrorKind,
-        /// The operating system's message.
-        message: String,
+        /// The operating system's error (a [`std::io::Error`]).
+        #[source]
+        source: Cause,
     },
     /// A query was given an argument it cannot use (zero particles, a missing site, …).
     #[error("invalid query: {0}")]
@@ -223,9 +224,10 @@ pub enum Error {
         /// How to fix it.
         hint: String,
     },
-    /// An error raised by the user's model code.
+    /// An error raised by the user's model code (build it with [`Error::model`]); its cause
+    /// stays reachable through [`std::error::Error::source`].
     #[error("model error: {0}")]
-    Model(String),
+    Model(#[source] Cause),
     /// A planner or simulator was configured with a value outside its domain.
     #[error("invalid configuration `{param}`: {reason}")]
     InvalidConfig {
@@ -379,9 +381,89 @@ impl Error {
         matches!(self, Error::Pruned(_))
     }
 
+    /// An [`Error::Model`] from the user's own error or message: the cause is kept, so
+    /// `source()` walks on into it and [`Cause::downcast_ref`] recovers it.
+    ///
+    /// ```
+    /// use cardespot::Error;
+    /// use std::error::Error as _;
+    ///
+    /// let io = std::io::Error::new(std::io::ErrorKind::NotFound, "map.csv is missing");
+    /// let e = Error::model(io);
+    /// assert_eq!(e.to_string(), "model error: map.csv is missing");
+    /// let cause = e.source().unwrap();
+    /// assert_eq!(cause.to_string(), "map.csv is missing");
+    /// let Error::Model(m) = &e else { unreachable!() };
+    /// assert!(m.downcast_ref::<std::io::Error>().is_some());
+    /// // A plain message works too.
+    /// assert_eq!(Error::model("k is too large").to_string(), "model error: k is too large");
+    /// ```
+    pub fn model(cause: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Error {
+        Error::Model(Cause::new(cause))
+    }
+
+    /// An [`Error::Io`]: `action` (`read`, `write`) on `path` failed with `e`, kept as the
+    /// source.
+    pub fn io(action: &'static str, path: impl AsRef<std::path::Path>, e: std::io::Error) -> Error {
+        Error::Io {
+            action,
+            path: path.as_ref().display().to_string(),
+            kind: e.kind(),
+            source: Cause::new(e),
+        }
+    }
+
     /// The pruning signal (base runners only).
     pub(crate) fn pruned() -> Error {
         Error::Pruned(Pruning(()))
+    }
+}
+
+/// The cause of an [`Error::Model`] (the user's own error) or an [`Error::Io`] (the operating
+/// system's), shared so that [`enum@Error`] stays `Clone`. Its `Display` is the cause's, and
+/// its `source()` the cause's source.
+#[derive(Clone)]
+pub struct Cause(std::sync::Arc<dyn std::error::Error + Send + Sync>);
+
+impl Cause {
+    /// Wraps a cause: any error, a `String` or a `&str`.
+    pub fn new(cause: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Cause {
+        Cause(std::sync::Arc::from(cause.into()))
+    }
+
+    /// The cause.
+    pub fn cause(&self) -> &(dyn std::error::Error + Send + Sync + 'static) {
+        &*self.0
+    }
+
+    /// The cause as `T`, when it is one.
+    pub fn downcast_ref<T: std::error::Error + 'static>(&self) -> Option<&T> {
+        self.0.downcast_ref::<T>()
+    }
+}
+
+impl std::fmt::Debug for Cause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(&*self.0, f)
+    }
+}
+
+impl std::fmt::Display for Cause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(&*self.0, f)
+    }
+}
+
+impl std::error::Error for Cause {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
+
+/// Two model errors are equal when they share a cause or print the same message.
+impl PartialEq for Cause {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0) || self.0.to_string() == other.0.to_string()
     }
 }
 
@@ -392,7 +474,7 @@ impl Error {
 /// ```
 /// use cardespot::ConfigError;
 /// use cardespot::planner::DespotConfig;
-/// let e: ConfigError = DespotConfig { scenarios: 0, ..DespotConfig::default() }
+/// let e: ConfigError = DespotConfig::default().scenarios(0)
 ///     .validate()
 ///     .unwrap_err();
 /// assert_eq!(e.param, "scenarios");

@@ -33,6 +33,7 @@ pub const MAX_STEPS: usize = 100_000_000;
 
 /// The learner's settings.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct MapConfig {
     /// Adam's settings (learning rate 0.01 by default).
     pub adam: AdamConfig,
@@ -51,6 +52,8 @@ pub struct MapConfig {
     pub max_paths: usize,
 }
 
+setters!(MapConfig { adam: AdamConfig, steps: usize, batch: Option<usize>, rel_tol: Option<f64>, seed: u64, progress: bool, max_paths: usize });
+
 impl Default for MapConfig {
     fn default() -> Self {
         MapConfig {
@@ -67,6 +70,7 @@ impl Default for MapConfig {
 
 /// The result of a fit.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Fit {
     /// The point estimates.
     pub params: Params,
@@ -155,6 +159,13 @@ fn fit<M: Model<Var>>(
         });
     }
     cfg.adam.validate()?;
+    if cfg.max_paths == 0 {
+        return Err(Error::InvalidConfig {
+            param: "max_paths",
+            reason: "each record's enumeration needs at least one path (the default is 100,000)"
+                .into(),
+        });
+    }
     if cfg.batch == Some(0) {
         return Err(Error::InvalidConfig {
             param: "batch",
@@ -303,7 +314,7 @@ fn fit<M: Model<Var>>(
             );
             break;
         }
-        tape::gradient_into(loss, &mut adjoint);
+        tape::gradient_into(loss, &mut adjoint)?;
         theta.clear();
         grad.clear();
         mask.clear();

@@ -146,6 +146,7 @@ pub(super) fn record_log_lik<M: Model<Var>>(
     let mut e = Enumerator::<Var>::new();
     let mut paths: SmallVec<[Var; 16]> = SmallVec::new();
     let mut zero_site = None;
+    let mut zero_point = None;
     while e.next_path(max_paths)? {
         state.cursor = 0;
         let result = {
@@ -159,14 +160,20 @@ pub(super) fn record_log_lik<M: Model<Var>>(
         };
         match e.visited.finish(result)? {
             Some(_) => paths.push(e.log_joint),
-            None => zero_site = zero_site.or(e.zero_site),
+            None => {
+                zero_site = zero_site.or(e.zero_site);
+                zero_point = zero_point.or(e.zero_point);
+            }
         }
     }
     if paths.is_empty() {
         return Err(Error::ZeroEvidence {
             site: format!(
                 "{} (in distinct record #{which}: {:?})",
-                zero_site.map_or("(none)", |s| s.name),
+                zero_site.map_or_else(
+                    || crate::infer::weighted::zero_without_evidence(zero_point),
+                    |s| s.name.to_string()
+                ),
                 record
             ),
         });

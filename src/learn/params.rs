@@ -2,22 +2,16 @@
 
 use std::path::Path;
 
+use ahash::AHashMap;
 use serde::{Deserialize, Serialize};
 
 use crate::dist::{Distribution, Support};
 use crate::effects::visits::not_visited;
-use crate::effects::{AddrKey, Effect, Graph, Handler, ModelInfo, Msg, SiteKind, VisitLog, With};
+use crate::effects::{
+    AddrKey, Effect, Graph, Handler, Index, ModelInfo, Msg, SiteKind, VisitLog, With,
+};
 use crate::error::{Error, Result};
 use crate::real::Real;
-
-fn io_error(action: &'static str, path: &Path, e: &std::io::Error) -> Error {
-    Error::Io {
-        action,
-        path: path.display().to_string(),
-        kind: e.kind(),
-        message: e.to_string(),
-    }
-}
 
 /// The support of a saved parameter, as written in JSON.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -155,7 +149,7 @@ impl Params {
     /// [`Error::Io`] naming the file, or the errors of [`to_json`](Self::to_json).
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_json()?).map_err(|e| io_error("write", path, &e))
+        std::fs::write(path, self.to_json()?).map_err(|e| Error::io("write", path, e))
     }
 
     /// Loads from a file.
@@ -164,7 +158,7 @@ impl Params {
     /// [`Error::Io`] naming the file, or the errors of [`from_json`](Self::from_json).
     pub fn load(path: impl AsRef<Path>) -> Result<Params> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| io_error("read", path, &e))?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
         Params::from_json(&text)
     }
 }
@@ -178,6 +172,9 @@ pub type WithParams<M> = With<M, ParamValues>;
 #[derive(Clone, Debug)]
 pub struct ParamValues {
     keys: Vec<(AddrKey, SupportKind, Vec<f64>)>,
+    /// Each key's place in `keys`, by its site's name and index: a visit finds its value in
+    /// one look-up however many parameters the set has.
+    by_address: AHashMap<(&'static str, Index), u32>,
 }
 
 /// An address with `arity` index components, for a hint.
@@ -205,16 +202,24 @@ impl<M: ModelInfo> With<M, ParamValues> {
     /// outside the support the file gives it ([`SupportKind::reject`]).
     pub fn new(model: M, params: &Params) -> Result<Self> {
         let graph = model.graph();
-        if !params.model.is_empty() && params.model != graph.model {
+        if params.model != graph.model {
             return Err(Error::InvalidQuery(format!(
                 "the parameters were fitted to model `{}`, not `{}`; load the file that belongs \
-                 to this model",
+                 to this model (a set built by hand names its model in `Params::model`)",
                 params.model, graph.model
             )));
         }
         let mut keys: Vec<(AddrKey, SupportKind, Vec<f64>)> =
             Vec::with_capacity(params.params.len());
+        let mut by_address = AHashMap::with_capacity(params.params.len());
         for p in &params.params {
+            if p.site.trim() != p.site || p.site.chars().any(char::is_whitespace) {
+                return Err(Error::InvalidQuery(format!(
+                    "parameter `{}` has white space in its address: a saved address is written \
+                     without any (`w[3]`, `x[1,2]`); correct the file",
+                    p.site
+                )));
+            }
             let key = AddrKey::parse(&p.site)?;
             let Some(site) = graph.site(&key.name) else {
                 return Err(graph.unknown_site("with_params", &key.name));
@@ -230,7 +235,10 @@ impl<M: ModelInfo> With<M, ParamValues> {
                     example_address(site.name, site.arity)
                 )));
             }
-            if keys.iter().any(|(k, _, _)| *k == key) {
+            if by_address
+                .insert((site.name, key.index), crate::cast::id32(keys.len()))
+                .is_some()
+            {
                 return Err(Error::InvalidQuery(format!(
                     "parameter `{}` is given twice; keep one value per site",
                     p.site
@@ -245,13 +253,14 @@ impl<M: ModelInfo> With<M, ParamValues> {
             }
             keys.push((key, p.support, p.value.clone()));
         }
-        Ok(With::wrap(model, ParamValues { keys }))
+        Ok(With::wrap(model, ParamValues { keys, by_address }))
     }
 }
 
 /// The handler [`WithParams`] installs.
 pub struct ParamValuesHandler<'a, H> {
     keys: &'a [(AddrKey, SupportKind, Vec<f64>)],
+    by_address: &'a AHashMap<(&'static str, Index), u32>,
     /// Key `i`'s visit flag is `log`'s `i`.
     log: VisitLog<'a>,
     next: H,
@@ -266,7 +275,8 @@ impl<R: Real, H: Handler<R>> Handler<R> for ParamValuesHandler<'_, H> {
         let Some(support) = msg.dist.support() else {
             return self.next.sample(msg);
         };
-        let Some(i) = self.keys.iter().position(|(k, _, _)| k.matches(&msg.addr)) else {
+        let found = self.by_address.get(&(msg.addr.site.name, msg.addr.index));
+        let Some(i) = found.map(|&i| i as usize) else {
             // Not in the set. An ordinary continuous site (a per-record latent, noise) runs as
             // usual. A declared parameter is fine if something further out fixes it (evidence,
             // `do`), an error if it would be drawn from its prior (or enumerated over its
@@ -324,6 +334,7 @@ impl Effect for ParamValues {
     ) -> ParamValuesHandler<'a, H> {
         ParamValuesHandler {
             keys: &self.keys,
+            by_address: &self.by_address,
             log,
             next,
         }

@@ -13,7 +13,7 @@
 //! let x = Var::input(2.0);
 //! let y = Var::input(3.0);
 //! let f = x * y + x.ln();
-//! let g = tape::gradient(f);
+//! let g = tape::gradient(f).unwrap();
 //! assert!((g.wrt(x) - (3.0 + 0.5)).abs() < 1e-12);
 //! assert!((g.wrt(y) - 2.0).abs() < 1e-12);
 //! ```
@@ -21,11 +21,20 @@
 use std::cell::RefCell;
 use std::fmt;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 use crate::real::{Real, digamma, ln_gamma};
 use crate::value::{SiteValue, Value};
 
 const NONE: u32 = u32::MAX;
+
+/// The tape id of a [`Var`] that mixed tapes (or outgrew one): every result computed from it
+/// carries it, and [`gradient`] refuses it.
+const POISON: u32 = u32::MAX;
+
+/// The most nodes one tape holds (indices are `u32`, and `u32::MAX` means "no parent"); a
+/// node past it makes every `Var` computed from it refused by [`gradient`].
+pub const MAX_NODES: usize = (u32::MAX - 1) as usize;
 
 #[derive(Clone, Copy)]
 struct Node {
@@ -35,27 +44,92 @@ struct Node {
     db: f64,
 }
 
-thread_local! {
-    static TAPE: RefCell<Vec<Node>> = const { RefCell::new(Vec::new()) };
+struct Tape {
+    /// This tape's id: unique across threads and renewed by [`reset`] (0: none taken yet).
+    id: u32,
+    nodes: Vec<Node>,
 }
 
-/// Clears this thread's tape (keeping its memory). Call it before building a new function.
+impl Tape {
+    fn id(&mut self) -> u32 {
+        if self.id == 0 {
+            self.id = fresh_id();
+        }
+        self.id
+    }
+}
+
+/// A tape id no other tape has had (ids wrap after 2³² − 2 resets; 0 and [`POISON`] are never
+/// handed out).
+fn fresh_id() -> u32 {
+    static NEXT: AtomicU32 = AtomicU32::new(1);
+    loop {
+        let id = NEXT.fetch_add(1, Ordering::Relaxed);
+        if id != 0 && id != POISON {
+            return id;
+        }
+    }
+}
+
+thread_local! {
+    static TAPE: RefCell<Tape> = const { RefCell::new(Tape { id: 0, nodes: Vec::new() }) };
+}
+
+/// A [`Var`] that [`gradient`] cannot differentiate here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TapeError {
+    /// The output was recorded on another thread's tape, before the last [`reset`], or mixes
+    /// `Var`s of two tapes.
+    #[error(
+        "this Var was not recorded on this thread's current tape (it was built on another \
+         thread, before the last `tape::reset()`, or from Vars of two tapes): build the \
+         function and take its gradient on one thread, after the last reset"
+    )]
+    OtherTape,
+    /// The tape outgrew [`MAX_NODES`].
+    #[error(
+        "the tape outgrew its {} nodes: take gradients of smaller pieces (fewer records per \
+         step) and add them",
+        MAX_NODES
+    )]
+    Full,
+}
+
+impl From<TapeError> for crate::Error {
+    fn from(e: TapeError) -> Self {
+        crate::Error::InvalidQuery(e.to_string())
+    }
+}
+
+/// Clears this thread's tape (keeping its memory) and gives it a new id: `Var`s recorded
+/// before are refused by [`gradient`] from then on. Call it before building a new function.
 pub fn reset() {
-    TAPE.with(|t| t.borrow_mut().clear());
+    TAPE.with(|t| {
+        let mut t = t.borrow_mut();
+        t.nodes.clear();
+        t.id = fresh_id();
+    });
 }
 
 /// The number of nodes on this thread's tape.
 pub fn len() -> usize {
-    TAPE.with(|t| t.borrow().len())
+    TAPE.with(|t| t.borrow().nodes.len())
 }
 
+/// Records a node whose parents belong to tape `tape` (any tape for a leaf): its index and
+/// the tape's id, or [`POISON`] when `tape` is not this thread's current tape or it is full.
 #[inline]
-fn push(a: u32, da: f64, b: u32, db: f64) -> u32 {
+fn push(tape: Option<u32>, a: u32, da: f64, b: u32, db: f64) -> (u32, u32) {
     TAPE.with(|t| {
         let mut t = t.borrow_mut();
-        let i = crate::cast::id32(t.len());
-        t.push(Node { a, b, da, db });
-        i
+        let id = t.id();
+        let n = t.nodes.len();
+        if tape.is_some_and(|p| p != id) || n >= MAX_NODES {
+            return (0, POISON);
+        }
+        t.nodes.push(Node { a, b, da, db });
+        (crate::cast::id32(n), id)
     })
 }
 
@@ -64,21 +138,31 @@ fn push(a: u32, da: f64, b: u32, db: f64) -> u32 {
 pub struct Var {
     val: f64,
     idx: u32,
+    /// The id of the tape `idx` indexes (unused by a constant).
+    tape: u32,
 }
 
 impl Var {
     /// A constant: no gradient flows into it.
     #[inline]
     pub fn constant(val: f64) -> Var {
-        Var { val, idx: NONE }
-    }
-
-    /// A new input (a leaf of the tape) with value `val`.
-    pub fn input(val: f64) -> Var {
         Var {
             val,
-            idx: push(NONE, 0.0, NONE, 0.0),
+            idx: NONE,
+            tape: 0,
         }
+    }
+
+    /// A new input (a leaf of this thread's tape) with value `val`.
+    pub fn input(val: f64) -> Var {
+        let (idx, tape) = push(None, NONE, 0.0, NONE, 0.0);
+        Var { val, idx, tape }
+    }
+
+    #[inline]
+    fn node(val: f64, tape: u32, a: u32, da: f64, b: u32, db: f64) -> Var {
+        let (idx, tape) = push(Some(tape), a, da, b, db);
+        Var { val, idx, tape }
     }
 
     /// The value.
@@ -92,28 +176,18 @@ impl Var {
         if self.idx == NONE {
             return Var::constant(val);
         }
-        Var {
-            val,
-            idx: push(self.idx, d, NONE, 0.0),
-        }
+        Var::node(val, self.tape, self.idx, d, NONE, 0.0)
     }
 
     #[inline]
     fn binary(self, other: Var, val: f64, da: f64, db: f64) -> Var {
         match (self.idx, other.idx) {
             (NONE, NONE) => Var::constant(val),
-            (a, NONE) => Var {
-                val,
-                idx: push(a, da, NONE, 0.0),
-            },
-            (NONE, b) => Var {
-                val,
-                idx: push(b, db, NONE, 0.0),
-            },
-            (a, b) => Var {
-                val,
-                idx: push(a, da, b, db),
-            },
+            (a, NONE) => Var::node(val, self.tape, a, da, NONE, 0.0),
+            (NONE, b) => Var::node(val, other.tape, b, db, NONE, 0.0),
+            // Two tapes mixed: the result is poisoned (its parents' ids differ).
+            (a, b) if self.tape != other.tape => Var::node(val, POISON, a, da, b, db),
+            (a, b) => Var::node(val, self.tape, a, da, b, db),
         }
     }
 }
@@ -121,12 +195,14 @@ impl Var {
 /// The gradient of one output with respect to every node of the tape.
 pub struct Gradient {
     adjoint: Vec<f64>,
+    tape: u32,
 }
 
 impl Gradient {
-    /// ∂output/∂x (0 for a constant or a variable the output does not depend on).
+    /// ∂output/∂x: 0 for a constant, for a variable the output does not depend on, and for a
+    /// `Var` of another tape (which the output cannot depend on).
     pub fn wrt(&self, x: Var) -> f64 {
-        if x.idx == NONE {
+        if x.idx == NONE || x.tape != self.tape {
             0.0
         } else {
             self.adjoint.get(x.idx as usize).copied().unwrap_or(0.0)
@@ -134,21 +210,52 @@ impl Gradient {
     }
 }
 
-/// Sweeps the tape backwards from `output`: one pass for every input at once.
-pub fn gradient(output: Var) -> Gradient {
+/// Sweeps this thread's tape backwards from `output`: one pass for every input at once.
+///
+/// # Errors
+/// [`TapeError::OtherTape`] when `output` was recorded on another thread, before the last
+/// [`reset`], or from `Var`s of two tapes; [`TapeError::Full`] when the tape outgrew
+/// [`MAX_NODES`].
+///
+/// ```
+/// use cardespot::learn::tape::{self, TapeError, Var};
+///
+/// tape::reset();
+/// let x = Var::input(2.0);
+/// let y = std::thread::spawn(move || x * x).join().unwrap();
+/// assert_eq!(tape::gradient(y).err(), Some(TapeError::OtherTape));
+/// ```
+pub fn gradient(output: Var) -> Result<Gradient, TapeError> {
     let mut adjoint = Vec::new();
-    gradient_into(output, &mut adjoint);
-    Gradient { adjoint }
+    gradient_into(output, &mut adjoint)?;
+    Ok(Gradient {
+        adjoint,
+        tape: output.tape,
+    })
 }
 
-/// [`gradient`] into a reused buffer.
-pub fn gradient_into(output: Var, adjoint: &mut Vec<f64>) {
+/// [`gradient`] into a reused buffer (read it with [`adjoint_of`]).
+///
+/// # Errors
+/// As [`gradient`].
+pub fn gradient_into(output: Var, adjoint: &mut Vec<f64>) -> Result<(), TapeError> {
     adjoint.clear();
     if output.idx == NONE {
-        return;
+        return Ok(());
     }
     TAPE.with(|t| {
         let t = t.borrow();
+        if output.tape == POISON {
+            return Err(if t.nodes.len() >= MAX_NODES {
+                TapeError::Full
+            } else {
+                TapeError::OtherTape
+            });
+        }
+        if output.tape != t.id {
+            return Err(TapeError::OtherTape);
+        }
+        let t = &t.nodes;
         let n = output.idx as usize + 1;
         adjoint.resize(n, 0.0);
         adjoint[n - 1] = 1.0;
@@ -165,7 +272,8 @@ pub fn gradient_into(output: Var, adjoint: &mut Vec<f64>) {
                 adjoint[node.b as usize] += g * node.db;
             }
         }
-    });
+        Ok(())
+    })
 }
 
 /// The adjoint of `x` in a buffer filled by [`gradient_into`].

@@ -28,7 +28,7 @@ fn check_grad(name: &str, theta: &[f64], f: impl Fn(&[Var]) -> Var) {
     tape::reset();
     let vars: Vec<Var> = theta.iter().map(|t| Var::input(*t)).collect();
     let out = f(&vars);
-    let g = tape::gradient(out);
+    let g = tape::gradient(out).unwrap();
     for i in 0..theta.len() {
         let h = 1e-6 * theta[i].abs().max(1.0);
         let mut up = theta.to_vec();
@@ -120,14 +120,9 @@ fn a_continuous_model_recovers_its_closed_form_map() {
     for x in xs {
         data.push_values([x]).unwrap();
     }
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr: 0.05,
-            ..AdamConfig::default()
-        },
-        steps: 20_000,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(0.05))
+        .steps(20_000);
     let fit = fit_map(&normal_model::<Var>(), &data.group(), &cfg).unwrap();
     let mu = fit.params.get("mu").unwrap()[0];
     let sigma = fit.params.get("sigma").unwrap()[0];
@@ -158,14 +153,9 @@ fn a_continuous_model_recovers_its_closed_form_map() {
 
 fn gridworld_fit(data: &Dataset, lr: f64) -> cardespot::learn::Fit {
     let world = Grid::paper();
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr,
-            ..AdamConfig::default()
-        },
-        steps: 5_001,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(lr))
+        .steps(5_001);
     fit_map(&grid_learner::<Var>(&world, 0.5), &data.group(), &cfg).unwrap()
 }
 
@@ -293,30 +283,20 @@ fn fitted_params_save_reload_and_plug_back_into_the_model() {
 fn mini_batches_and_the_stopping_rule() {
     let world = Grid::paper();
     let data = generate(&world, 100_000, 0.5, 3).unwrap();
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr: 0.05,
-            ..AdamConfig::default()
-        },
-        steps: 1_500,
-        batch: Some(2_000),
-        seed: 5,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(0.05))
+        .steps(1_500)
+        .batch(Some(2_000))
+        .seed(5);
     let fit = fit_map(&grid_learner::<Var>(&world, 0.5), &data.group(), &cfg).unwrap();
     let p_u = fit.params.get("p_u").unwrap();
     for (l, t) in p_u.iter().zip([0.1, 0.8, 0.1]) {
         assert!((l - t).abs() < 0.02, "P(U) {p_u:?}");
     }
-    let stop = MapConfig {
-        steps: 5_001,
-        rel_tol: Some(1e-7),
-        adam: AdamConfig {
-            lr: 0.05,
-            ..AdamConfig::default()
-        },
-        ..MapConfig::default()
-    };
+    let stop = MapConfig::default()
+        .steps(5_001)
+        .rel_tol(Some(1e-7))
+        .adam(AdamConfig::default().lr(0.05));
     let fit = fit_map(&grid_learner::<Var>(&world, 0.5), &data.group(), &stop).unwrap();
     assert!(
         fit.converged && fit.losses.len() < 5_001,
@@ -329,10 +309,7 @@ fn mini_batches_and_the_stopping_rule() {
 fn bad_learning_input_is_a_clear_error() {
     let world = Grid::paper();
     let model = grid_learner::<Var>(&world, 0.5);
-    let cfg = MapConfig {
-        steps: 3,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default().steps(3);
     // A record naming a site the model lacks.
     let mut d = Dataset::new(&["uc", "delt"]).unwrap();
     d.push_values([true.to_value(), Action::Up.to_value()])
@@ -364,14 +341,9 @@ fn bad_learning_input_is_a_clear_error() {
     for x in [1.0, 2.0, 30.0] {
         d.push_values([x]).unwrap();
     }
-    let wild = MapConfig {
-        adam: AdamConfig {
-            lr: 1e6,
-            ..AdamConfig::default()
-        },
-        steps: 50,
-        ..MapConfig::default()
-    };
+    let wild = MapConfig::default()
+        .adam(AdamConfig::default().lr(1e6))
+        .steps(50);
     let e = fit_map(&normal_model::<Var>(), &d.group(), &wild).unwrap_err();
     assert!(
         matches!(e, Error::Diverged { .. }) && e.to_string().contains("parameter `"),
@@ -381,13 +353,7 @@ fn bad_learning_input_is_a_clear_error() {
     let e = fit_map(
         &model,
         &d.group(),
-        &MapConfig {
-            adam: AdamConfig {
-                lr: -1.0,
-                ..AdamConfig::default()
-            },
-            ..cfg.clone()
-        },
+        &cfg.clone().adam(AdamConfig::default().lr(-1.0)),
     )
     .unwrap_err();
     assert!(e.to_string().contains("learning rate"), "{e}");
@@ -409,14 +375,9 @@ fn param_sites_without_priors_fit_the_maximum_likelihood() {
     for x in xs {
         data.push_values([x]).unwrap();
     }
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr: 0.05,
-            ..AdamConfig::default()
-        },
-        steps: 20_000,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(0.05))
+        .steps(20_000);
     let fit = fit_map(&normal_mle::<Var>(), &data.group(), &cfg).unwrap();
     let n = xs.len() as f64;
     let mean = xs.iter().sum::<f64>() / n;
@@ -459,14 +420,9 @@ fn branch_param<R: Real>() -> bool {
 #[test]
 fn the_model_s_own_effects_hold_while_it_learns() {
     use cardespot::Error;
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr: 0.05,
-            ..AdamConfig::default()
-        },
-        steps: 2_000,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(0.05))
+        .steps(2_000);
     // Under the model's own do(g = false), `out` ~ Bernoulli(q) on every record: with a flat
     // prior the MAP is the share of trues, 3 / 10.
     let mut d = Dataset::new(&["out"]).unwrap();
@@ -548,16 +504,11 @@ fn mini_batches_leave_unvisited_parameters_alone() {
         }
     }
     for seed in 0..4 {
-        let cfg = MapConfig {
-            adam: AdamConfig {
-                lr: 0.01,
-                ..AdamConfig::default()
-            },
-            steps: 3_000,
-            batch: Some(4),
-            seed,
-            ..MapConfig::default()
-        };
+        let cfg = MapConfig::default()
+            .adam(AdamConfig::default().lr(0.01))
+            .steps(3_000)
+            .batch(Some(4))
+            .seed(seed);
         let fit = fit_map(&branch_param::<Var>(), &d.group(), &cfg).unwrap();
         let q = fit.params.get("q").unwrap()[0];
         // The MAP with a flat prior is 100 / 400; noisy mini-batches of 4 land near it.
@@ -576,10 +527,7 @@ fn more_bad_learning_input() {
     let e = fit_map(
         &normal_model::<Var>(),
         &d.group(),
-        &MapConfig {
-            steps: 5,
-            ..MapConfig::default()
-        },
+        &MapConfig::default().steps(5),
     )
     .unwrap_err();
     assert!(
@@ -591,17 +539,14 @@ fn more_bad_learning_input() {
     let e = fit_map(
         &normal_model::<Var>(),
         &empty,
-        &MapConfig {
-            batch: Some(1),
-            ..MapConfig::default()
-        },
+        &MapConfig::default().batch(Some(1)),
     )
     .unwrap_err();
     assert!(e.to_string().contains("empty"), "{e}");
     // powi(0) has derivative 0 everywhere, including at 0.
     tape::reset();
     let x = Var::input(0.0);
-    let g = tape::gradient(x.powi(0) + x);
+    let g = tape::gradient(x.powi(0) + x).unwrap();
     assert_eq!(g.wrt(x), 1.0);
 }
 
@@ -655,14 +600,9 @@ fn a_multivariate_normal_learns_its_mean_and_cholesky_factor() {
         .sum::<Matrix2<f64>>()
         / n;
     let l = cov.cholesky().unwrap().l();
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr: 0.02,
-            ..AdamConfig::default()
-        },
-        steps: 200_000,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(0.02))
+        .steps(200_000);
     let fit = fit_map(&mvn_mle::<Var>(), &data.group(), &cfg).unwrap();
     let got = |name: &str| fit.params.get(name).unwrap()[0];
     let want = [
@@ -710,14 +650,9 @@ fn a_latent_multivariate_normal_site_gets_its_map() {
     let mut data = Dataset::new(&names).unwrap();
     let row: Vec<Option<Value>> = xs.iter().map(|x| Some(x.to_value())).collect();
     data.push(&row).unwrap();
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr: 0.02,
-            ..AdamConfig::default()
-        },
-        steps: 20_000,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(0.02))
+        .steps(20_000);
     let fit = fit_map(&mvn_latent::<Var>(n), &data.group(), &cfg).unwrap();
     let z = fit.params.get("z").unwrap();
     let mean = xs.iter().sum::<Vector2<f64>>() / n as f64;
@@ -802,14 +737,9 @@ fn a_discrete_confounder_summed_out_per_record_recovers_the_causal_slope() {
     // record recovers the causal slope 0.5. Its standard error with 600 records is about 0.05.
     let (data, naive) = confounded_records(600, 11);
     assert!((naive - 1.0).abs() < 0.15, "naive slope {naive}");
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr: 0.05,
-            ..AdamConfig::default()
-        },
-        steps: 600,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(0.05))
+        .steps(600);
     let fit = fit_map(&confounded_binary::<Var>(), &data.group(), &cfg).unwrap();
     let slope = fit.params.get("slope").unwrap()[0];
     let effect = fit.params.get("effect_of_u").unwrap()[0];
@@ -839,10 +769,7 @@ fn the_learner_reports_its_steps_to_an_observer() {
     }
     let world = Grid::paper();
     let data = generate(&world, 2_000, 0.5, 3).unwrap();
-    let cfg = MapConfig {
-        steps: 120,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default().steps(120);
     let log = Log::default();
     let fit = cardespot::learn::fit_map_with_progress(
         &grid_learner::<Var>(&world, 0.5),
