@@ -158,6 +158,23 @@ pub(crate) fn resolve<P: Spec>(problem: &P) -> Result<Sites> {
             ),
         });
     }
+    // The action causes the step's outcome: a reflex that reads the step's own sensor or
+    // reward (drawn after them, from them) would be caused by the outcome instead.
+    for (role, other) in [("observation", observation), ("reward", reward)] {
+        if let Some(o) = other
+            && graph.is_ancestor(o.name, action.name)
+        {
+            return Err(Error::InvalidConfig {
+                param: "action",
+                reason: format!(
+                    "the action site `{}` depends on the {role} site `{}` of the same step (its \
+                     distribution reads it): the action must come before the outcome it causes; \
+                     read last step's {role} from the state instead",
+                    action.name, o.name
+                ),
+            });
+        }
+    }
     // What the two worlds of a counterfactual share: every site the action cannot affect
     // (the factual values of the action's non-descendants are the counterfactual world's
     // too), unless the user names them.

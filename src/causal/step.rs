@@ -112,6 +112,7 @@ pub trait Spec: Clone + Sync {
 #[derive(Debug)]
 pub struct PomdpBuilder<'p, P, Sem> {
     problem: &'p P,
+    allow_never_taken: bool,
     _sem: std::marker::PhantomData<Sem>,
 }
 
@@ -119,8 +120,20 @@ impl<'p, P, Sem> PomdpBuilder<'p, P, Sem> {
     pub(crate) fn new(problem: &'p P) -> Self {
         PomdpBuilder {
             problem,
+            allow_never_taken: false,
             _sem: std::marker::PhantomData,
         }
+    }
+
+    /// Accepts actions the reflex never takes (observational semantics: P(A = a | s) = 0):
+    /// the tabulated model then ends the episode there with the table's lowest reward ("never
+    /// tried, so avoided", what a model fitted to the reflex's data can say of them), and
+    /// lists them ([`TabulatedPomdp::never_taken`]). Without it such a row is an error, since
+    /// the model knows nothing of that action there.
+    #[must_use]
+    pub fn allow_never_taken(mut self) -> Self {
+        self.allow_never_taken = true;
+        self
     }
 }
 
@@ -132,8 +145,9 @@ impl<P: CausalStep, Sem: Semantics> PomdpBuilder<'_, P, Sem> {
     /// The problem's validation errors (a discount outside (0, 1), a site the step does not
     /// have, an invalid initial belief, …); [`Error::InvalidQuery`] when a step reaches a
     /// non-terminal state outside `states`; [`Error::InvalidConfig`] for an empty list, a
-    /// start state outside it, or rewards outside a given range; inference errors (a site
-    /// without finite support, a wrong value type, a site never visited).
+    /// start state outside it, rewards outside a given range, or an action the reflex never
+    /// takes at a state (see [`allow_never_taken`](Self::allow_never_taken)); inference
+    /// errors (a site without finite support, a wrong value type, a site never visited).
     ///
     /// [`Error::InvalidQuery`]: crate::Error::InvalidQuery
     /// [`Error::InvalidConfig`]: crate::Error::InvalidConfig
@@ -145,7 +159,12 @@ impl<P: CausalStep, Sem: Semantics> PomdpBuilder<'_, P, Sem> {
         P::State: Eq + Hash + Ord,
         P::Obs: Ord,
     {
-        TabulatedPomdp::build(self.problem, states, Inference::Exact)
+        TabulatedPomdp::build(
+            self.problem,
+            states,
+            Inference::Exact,
+            self.allow_never_taken,
+        )
     }
 
     /// [`tabulate`](Self::tabulate) with a choice of inference (importance sampling for
@@ -162,7 +181,7 @@ impl<P: CausalStep, Sem: Semantics> PomdpBuilder<'_, P, Sem> {
         P::State: Eq + Hash + Ord,
         P::Obs: Ord,
     {
-        TabulatedPomdp::build(self.problem, states, inference)
+        TabulatedPomdp::build(self.problem, states, inference, self.allow_never_taken)
     }
 
     /// A model that samples every step from the SCM (no list of states; see

@@ -150,15 +150,9 @@ impl Dirichlet<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] (`k`) when `k < 2`.
+    /// [`ParamError`] (`k`) when `k < 2` or `k >` [`MAX_CATEGORIES`](crate::dist::MAX_CATEGORIES).
     pub fn uniform(k: usize) -> Result<Self, ParamError> {
-        if k < 2 {
-            return Err(invalid(
-                NAME,
-                "k",
-                format!("a Dirichlet needs at least 2 categories, got {k}"),
-            ));
-        }
+        crate::dist::validate::categories(NAME, "k", k)?;
         let ones: SmallVec<[f64; 8]> = smallvec::smallvec![1.0; k];
         Self::with_concentration(&ones)
     }
@@ -176,15 +170,10 @@ impl<R: Real> Dirichlet<R> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `k < 2` or `alpha` is not positive and finite.
+    /// [`ParamError`] when `k < 2`, `k >` [`MAX_CATEGORIES`](crate::dist::MAX_CATEGORIES), or
+    /// `alpha` is not positive and finite.
     pub fn symmetric(k: usize, alpha: f64) -> Result<Self, ParamError> {
-        if k < 2 {
-            return Err(invalid(
-                NAME,
-                "k",
-                format!("a Dirichlet needs at least 2 categories, got {k}"),
-            ));
-        }
+        crate::dist::validate::categories(NAME, "k", k)?;
         let conc: SmallVec<[R; 8]> = smallvec::smallvec![R::from_f64(alpha); k];
         Self::with_concentration(&conc)
     }
@@ -204,13 +193,7 @@ impl<R: Real> Dirichlet<R> {
     /// As for [`Dirichlet::new`].
     pub fn with_concentration(concentration: &[R]) -> Result<Self, ParamError> {
         let k = concentration.len();
-        if k < 2 {
-            return Err(invalid(
-                NAME,
-                "concentration",
-                format!("a Dirichlet needs at least 2 categories, got {k}"),
-            ));
-        }
+        crate::dist::validate::categories(NAME, "concentration", k)?;
         let mut total = 0.0;
         for (i, a) in concentration.iter().enumerate() {
             let alpha = shape(NAME, Indexed("concentration", i), a.to_f64())?;

@@ -3,7 +3,7 @@
 use rand_distr::{Distribution as _, StandardNormal};
 
 use super::Distribution;
-use super::validate::{finite, positive};
+use super::validate::{finite, scale as valid_scale};
 use crate::dist::ParamError;
 use crate::error::Result;
 use crate::real::Real;
@@ -41,8 +41,8 @@ impl Normal<f64> {
     ///
     /// # Errors
     ///
-    /// [`ParamError`] when `loc` is not finite (`loc`) or `scale` is not positive and finite
-    /// (`scale`).
+    /// [`ParamError`] when `loc` is not finite (`loc`) or `scale` is not positive, finite and at
+    /// least `f64::MIN_POSITIVE` (`scale`; below it the density overflows).
     pub fn new(loc: f64, scale: f64) -> Result<Self, ParamError> {
         Self::with_params(loc, scale)
     }
@@ -64,7 +64,7 @@ impl<R: Real> Normal<R> {
     /// As for [`Normal::new`].
     pub fn with_params(loc: R, scale: R) -> Result<Self, ParamError> {
         finite(NAME, "loc", loc.to_f64())?;
-        positive(NAME, "scale", scale.to_f64())?;
+        valid_scale(NAME, "scale", scale.to_f64())?;
         Ok(Normal {
             loc,
             scale,
@@ -148,7 +148,9 @@ mod tests {
         let d = Normal::new(mu, sigma).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
         let n = 20_000;
-        let xs: Vec<f64> = (0..n).map(|_| d.sample(&mut rng)).collect();
+        let xs: Vec<f64> = (0..n)
+            .map(|_| Distribution::<f64>::sample(&d, &mut rng))
+            .collect();
         let mean = xs.iter().sum::<f64>() / n as f64;
         assert!(
             (mean - mu).abs() <= 4.0 * sigma / (n as f64).sqrt(),

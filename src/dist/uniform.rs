@@ -78,6 +78,7 @@ impl<R: Real> Uniform<R> {
                 format!("the width high - low must be finite, got {hi} - {lo} = inf"),
             ));
         }
+        crate::dist::validate::scale(NAME, "high - low", hi - lo)?;
         Ok(Uniform {
             low,
             high,

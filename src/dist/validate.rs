@@ -61,11 +61,64 @@ pub(crate) fn positive(
     }
 }
 
+/// `x` must be a positive, finite, normal (not subnormal) number: a scale or a width. Below
+/// `f64::MIN_POSITIVE` (2.2·10⁻³⁰⁸) the density, 1 / scale, overflows to +∞.
+pub(crate) fn scale(
+    dist: &'static str,
+    param: impl fmt::Display,
+    x: f64,
+) -> Result<f64, ParamError> {
+    let x = positive(dist, &param, x)?;
+    if x < f64::MIN_POSITIVE {
+        return Err(invalid(
+            dist,
+            param,
+            format!(
+                "must be at least 2.2e-308 (f64::MIN_POSITIVE), got {x:e}: below it the density \
+                 is too large for an f64 (for a point mass, use Delta)"
+            ),
+        ));
+    }
+    Ok(x)
+}
+
 /// The largest shape or concentration parameter accepted (10¹⁰): the log-densities of Beta,
 /// Gamma and Dirichlet subtract log-gamma terms of about shape · ln(shape), so in f64 their
 /// absolute error grows with the shape (measured against 60-digit arithmetic: 3·10⁻⁵ at 10¹⁰,
 /// 5·10⁻³ at 10¹², and meaningless past 10¹⁵).
 pub const MAX_SHAPE: f64 = 1e10;
+
+/// The most categories a Dirichlet may have (2²⁰): its parameter and every draw hold one
+/// number per category, so a larger one would allocate megabytes per site, and a dimension
+/// near `usize::MAX` could not be allocated at all.
+pub const MAX_CATEGORIES: usize = 1 << 20;
+
+/// `k` categories must be between 2 and [`MAX_CATEGORIES`].
+pub(crate) fn categories(
+    dist: &'static str,
+    param: &'static str,
+    k: usize,
+) -> Result<usize, ParamError> {
+    if k < 2 {
+        return Err(invalid(
+            dist,
+            param,
+            format!("a {dist} needs at least 2 categories, got {k}"),
+        ));
+    }
+    if k > MAX_CATEGORIES {
+        return Err(invalid(
+            dist,
+            param,
+            format!(
+                "a {dist} may have at most {MAX_CATEGORIES} categories (2²⁰, \
+                 `dist::MAX_CATEGORIES`), got {k}: group the categories, or model them with a \
+                 distribution over an index"
+            ),
+        ));
+    }
+    Ok(k)
+}
 
 /// `x` must be positive, finite and at most [`MAX_SHAPE`].
 pub(crate) fn shape(

@@ -223,18 +223,24 @@ impl Index {
     /// No index.
     pub const NONE: Index = Index { len: 0, ix: [0; 3] };
 
-    /// An index from up to three integers.
+    /// An index from up to three integers; `None` for more (a site index has at most three
+    /// components: the macro rejects more at compile time).
     ///
-    /// # Panics
-    /// With more than three integers (the macro rejects that at compile time).
-    pub fn new(ix: &[u32]) -> Index {
-        assert!(ix.len() <= 3, "a site index has at most three components");
+    /// ```
+    /// use cardespot::effects::Index;
+    /// assert_eq!(Index::new(&[3, 4]).unwrap().as_slice(), &[3, 4]);
+    /// assert!(Index::new(&[1, 2, 3, 4]).is_none());
+    /// ```
+    pub fn new(ix: &[u32]) -> Option<Index> {
+        if ix.len() > 3 {
+            return None;
+        }
         let mut out = Index {
             len: crate::cast::small_u8(ix.len()),
             ix: [0; 3],
         };
         out.ix[..ix.len()].copy_from_slice(ix);
-        out
+        Some(out)
     }
 
     /// The components.
@@ -402,12 +408,10 @@ impl AddrKey {
                 ix.push(v);
             }
         }
-        if ix.len() > 3 {
-            return Err(bad("an index has at most three components"));
-        }
+        let index = Index::new(&ix).ok_or_else(|| bad("an index has at most three components"))?;
         Ok(AddrKey {
             name: name.to_string(),
-            index: Index::new(&ix),
+            index,
         })
     }
 

@@ -272,6 +272,9 @@ pub struct Enumerator<R: Real = f64> {
     pub(crate) log_joint: R,
     /// The evidence site that ruled the last path out, if any.
     pub(crate) zero_site: Option<&'static SiteInfo>,
+    /// The latent site whose enumerated support point had probability zero on the last path,
+    /// if any (a `Delta` at NaN, whose one point equals no value).
+    pub(crate) zero_point: Option<&'static SiteInfo>,
     /// The sites of this execution, against the limit (as the sampler's).
     pub(crate) visited: SiteCount,
     /// The executions [`next_path`](Self::next_path) has begun.
@@ -292,6 +295,7 @@ impl<R: Real> Enumerator<R> {
             depth: 0,
             log_joint: R::zero(),
             zero_site: None,
+            zero_point: None,
             visited: SiteCount::new(DEFAULT_MAX_SITES),
             executions: 0,
         }
@@ -343,6 +347,7 @@ impl<R: Real> Enumerator<R> {
         self.depth = 0;
         self.log_joint = R::zero();
         self.zero_site = None;
+        self.zero_point = None;
         self.visited.reset();
     }
 
@@ -393,6 +398,7 @@ impl<R: Real> Handler<R> for Enumerator<R> {
                 msg.set_value(v, ValueSource::Unset);
                 msg.log_prob = lp;
                 if lp.to_f64() == f64::NEG_INFINITY {
+                    self.zero_point = Some(msg.addr.site);
                     return Err(Error::pruned());
                 }
                 lp

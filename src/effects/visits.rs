@@ -389,9 +389,9 @@ mod tests {
         for s in SITES.iter().chain(&OTHER) {
             for ix in [
                 Index::NONE,
-                Index::new(&[1]),
-                Index::new(&[2]),
-                Index::new(&[5]),
+                Index::new(&[1]).unwrap(),
+                Index::new(&[2]).unwrap(),
+                Index::new(&[5]).unwrap(),
             ] {
                 visits.push(Addr { site: s, index: ix });
             }

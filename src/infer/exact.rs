@@ -15,6 +15,7 @@ use crate::value::{IntoValue, SiteValue};
 
 /// Options of [`enumerate_with`].
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct EnumerateOptions {
     /// Which sites to record on every path (site marginals need them).
     pub record: Record,
@@ -26,6 +27,13 @@ pub struct EnumerateOptions {
     /// [`DEFAULT_QUERY_MEMORY`], 2 GiB), checked as they accumulate.
     pub memory_limit: usize,
 }
+
+setters!(EnumerateOptions {
+    record: Record,
+    max_executions: usize,
+    max_sites: usize,
+    memory_limit: usize
+});
 
 impl Default for EnumerateOptions {
     fn default() -> Self {
@@ -111,7 +119,7 @@ pub fn enumerate_with<M: Model<f64>>(
             }
             None => {
                 records.truncate(start);
-                zero_sites.count(e.zero_site);
+                zero_sites.count(e.zero_site, e.zero_point);
             }
         }
     }
@@ -129,7 +137,9 @@ pub fn enumerate_with<M: Model<f64>>(
 }
 
 impl<O> Exact<O> {
-    /// The probability of the evidence (1 without evidence).
+    /// The probability of the evidence (1 without evidence). With densities among the
+    /// evidence it is a density, which may exceed any `f64`: past e^709.78 it is +∞ while
+    /// [`log_evidence`](Self::log_evidence) stays finite; use that one to compare models.
     pub fn evidence(&self) -> f64 {
         self.log_evidence.exp()
     }

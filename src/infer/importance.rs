@@ -33,6 +33,7 @@ impl Estimate {
 
 /// Options of [`importance_with`].
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct ImportanceOptions {
     /// The number of particles.
     pub particles: usize,
@@ -47,6 +48,14 @@ pub struct ImportanceOptions {
     /// accumulate.
     pub memory_limit: usize,
 }
+
+setters!(ImportanceOptions {
+    particles: usize,
+    seed: u64,
+    record: Record,
+    max_sites: usize,
+    memory_limit: usize
+});
 
 impl Default for ImportanceOptions {
     /// 1,000 particles, seed 0, every site recorded, the default limits.
@@ -176,7 +185,7 @@ pub fn importance_with<M: Model<f64>>(
             }
             None => {
                 records.truncate(start);
-                zero_sites.count(sampler.zero_site);
+                zero_sites.count(sampler.zero_site, None);
             }
         }
     }

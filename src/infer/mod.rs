@@ -9,7 +9,7 @@ mod exact;
 mod importance;
 mod limits;
 mod table;
-mod weighted;
+pub(crate) mod weighted;
 
 pub use counterfactual::{CounterfactualExt, CounterfactualQuery};
 pub use exact::{EnumerateOptions, Exact, enumerate, enumerate_with};
@@ -39,7 +39,10 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
     };
     let Some(out) = sampler.visited.finish(out)? else {
         return Err(Error::ZeroEvidence {
-            site: sampler.zero_site.map_or("(none)", |s| s.name).to_string(),
+            site: sampler.zero_site.map_or_else(
+                || crate::infer::weighted::zero_without_evidence(None),
+                |s| s.name.to_string(),
+            ),
         });
     };
     query.end()?;

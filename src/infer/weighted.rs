@@ -277,25 +277,57 @@ fn sum_and_sum_of_squares(xs: &[f64]) -> (f64, f64) {
 /// Counts, per evidence site, the executions it ruled out: when none survives, the query's
 /// [`Error::ZeroEvidence`] names the site that ruled out most.
 #[derive(Default)]
-pub(crate) struct ZeroSites(HashMap<*const SiteInfo, (usize, &'static SiteInfo)>);
+pub(crate) struct ZeroSites {
+    observed: HashMap<*const SiteInfo, (usize, &'static SiteInfo)>,
+    /// The first latent site whose enumerated point had probability zero.
+    point: Option<&'static SiteInfo>,
+}
 
 impl ZeroSites {
-    /// Counts one execution ruled out at `site` (`None`: by a handler's imposed value).
-    pub(super) fn count(&mut self, site: Option<&'static SiteInfo>) {
+    /// Counts one execution ruled out at evidence `site` (`None`: not by evidence), or else at
+    /// latent `point`'s support point of probability zero.
+    pub(crate) fn count(
+        &mut self,
+        site: Option<&'static SiteInfo>,
+        point: Option<&'static SiteInfo>,
+    ) {
         if let Some(s) = site {
-            self.0.entry(std::ptr::from_ref(s)).or_insert((0, s)).0 += 1;
+            self.observed
+                .entry(std::ptr::from_ref(s))
+                .or_insert((0, s))
+                .0 += 1;
+        } else if self.point.is_none() {
+            self.point = point;
         }
     }
 
     /// [`Error::ZeroEvidence`] naming the site that ruled out most executions (ties: the
-    /// alphabetically first name).
-    pub(super) fn error(&self) -> Error {
-        let site = self
-            .0
+    /// alphabetically first name); with no evidence site, the latent site whose support had
+    /// no mass, or the handler's imposed values.
+    pub(crate) fn error(&self) -> Error {
+        let site = match self
+            .observed
             .values()
             .max_by_key(|(c, s)| (*c, std::cmp::Reverse(s.name)))
-            .map_or_else(|| "(none)".to_string(), |(_, s)| s.name.to_string());
+        {
+            Some((_, s)) => s.name.to_string(),
+            None => zero_without_evidence(self.point),
+        };
         Error::ZeroEvidence { site }
+    }
+}
+
+/// The `site` of a zero evidence that no observed value caused.
+pub(crate) fn zero_without_evidence(point: Option<&'static SiteInfo>) -> String {
+    match point {
+        Some(s) => format!(
+            "{} (not an observed value: every value this latent site can take has probability \
+             zero under its own distribution, as a Delta at NaN, which equals no value, has)",
+            s.name
+        ),
+        None => "(no observed site: a value a handler imposed, by replay or an intervention on \
+                 a scored site, has probability zero)"
+            .to_string(),
     }
 }
 

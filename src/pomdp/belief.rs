@@ -27,6 +27,22 @@ use crate::pomdp::model::{Pomdp, check_action};
 use crate::rng::Stream;
 
 /// A belief as weighted particles; the weights are normalised to sum to 1.
+///
+/// ```
+/// use cardespot::pomdp::ParticleBelief;
+/// use cardespot::rng::stream;
+///
+/// let b = ParticleBelief::from_weighted(vec![('a', 3.0), ('b', 1.0)])?;
+/// assert_eq!(b.weights(), &[0.75, 0.25]);
+/// assert!((b.ess() - 1.6).abs() < 1e-12); // 1 / (0.75² + 0.25²)
+/// let mut rng = stream(0, 0, 0);
+/// let draws = (0..4000).filter(|_| *b.draw(&mut rng) == 'a').count();
+/// assert!((draws as f64 / 4000.0 - 0.75).abs() < 0.03);
+/// // Weights that are not a distribution are refused, naming the particle.
+/// let e = ParticleBelief::from_weighted(vec![('a', f64::NAN)]).unwrap_err();
+/// assert!(e.to_string().contains("particle 0"));
+/// # Ok::<(), cardespot::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParticleBelief<S> {
     states: Vec<S>,
@@ -187,7 +203,21 @@ pub trait BeliefUpdater<P: Pomdp> {
 
 /// Exact Bayes update over the enumerated states of a [`FinitePomdp`]. A belief state the model
 /// does not enumerate is [`Error::UnknownState`]; an observation of probability zero from every
-/// state is [`Error::BeliefDepleted`].
+/// state is [`Error::BeliefDepleted`]; a NaN or negative `obs_prob` is an error naming it.
+///
+/// ```
+/// use cardespot::models::tiger::{Tiger, TigerState};
+/// use cardespot::pomdp::{BeliefUpdater, ExactUpdater, ParticleBelief, Pomdp};
+/// use cardespot::rng::stream;
+///
+/// let tiger = Tiger::default();
+/// let mut b = ParticleBelief::from_weighted(tiger.initial_belief())?;
+/// // Listen, hear the tiger on the left: P(left) = 0.5 · 0.85 / 0.5 = 0.85.
+/// ExactUpdater::new().update(&tiger, &mut b, Tiger::LISTEN, true, 0, &mut stream(0, 0, 0))?;
+/// let left = b.states().iter().position(|s| *s == TigerState::Left).unwrap();
+/// assert!((b.weights()[left] - 0.85).abs() < 1e-12);
+/// # Ok::<(), cardespot::Error>(())
+/// ```
 #[derive(Debug, Clone, Default)]
 pub struct ExactUpdater {
     probs: Vec<f64>,
@@ -234,7 +264,17 @@ impl<P: FinitePomdp> BeliefUpdater<P> for ExactUpdater {
                 if t.terminal || t.prob == 0.0 {
                     continue;
                 }
-                let p = w * t.prob * model.obs_prob(obs, s, a, &t.next);
+                let like = model.obs_prob(obs, s, a, &t.next);
+                if !(like.is_finite() && like >= 0.0) {
+                    self.clear();
+                    return Err(Error::InvalidQuery(format!(
+                        "the model's obs_prob({obs:?}, {s:?}, action {a}, {:?}) is {like}: an \
+                         observation probability must be finite and ≥ 0; check the model's \
+                         obs_prob",
+                        t.next
+                    )));
+                }
+                let p = w * t.prob * like;
                 if p > 0.0 {
                     let j = match model.index_of(&t.next) {
                         Ok(j) => j,
@@ -281,17 +321,72 @@ impl ExactUpdater {
     }
 }
 
+/// The most particles a [`ParticleFilter`] keeps (10⁷): an update holds two sets of them.
+pub const MAX_FILTER_PARTICLES: usize = 10_000_000;
+
 /// A sequential-importance-resampling particle filter.
+///
+/// ```
+/// use cardespot::models::tiger::{Tiger, TigerState};
+/// use cardespot::pomdp::{BeliefUpdater, ParticleBelief, ParticleFilter, Pomdp};
+/// use cardespot::rng::stream;
+///
+/// let tiger = Tiger::default();
+/// let mut b = ParticleBelief::from_weighted(tiger.initial_belief())?;
+/// let mut filter = ParticleFilter::new(2000);
+/// let mut rng = stream(3, 0, 0);
+/// // Hear the tiger on the left twice: exactly, P(left) = 0.85² / (0.85² + 0.15²) ≈ 0.970.
+/// for step in 0..2 {
+///     filter.update(&tiger, &mut b, Tiger::LISTEN, true, step, &mut rng)?;
+/// }
+/// let left: f64 = b.states().iter().zip(b.weights())
+///     .filter(|(s, _)| **s == TigerState::Left)
+///     .map(|(_, w)| w)
+///     .sum();
+/// assert!((left - 0.9698).abs() < 0.02, "{left}");
+/// // Its settings are public fields, checked at every update.
+/// filter.ess_fraction = f64::NAN;
+/// assert!(filter.validate().is_err());
+/// # Ok::<(), cardespot::Error>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct ParticleFilter {
-    /// The particle count kept after resampling.
+    /// The particle count kept after resampling, 1 to [`MAX_FILTER_PARTICLES`].
     pub n: usize,
-    /// Resample when ESS < `ess_fraction · n` (the C++ code uses 0.5).
+    /// Resample when ESS < `ess_fraction · n` (the C++ code uses 0.5), in [0, 1].
     pub ess_fraction: f64,
     scratch: Vec<f64>,
 }
 
 impl ParticleFilter {
+    /// Checks the settings (they are public fields): every update does, before it allocates.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] for `n` outside 1 to [`MAX_FILTER_PARTICLES`] or an
+    /// `ess_fraction` outside [0, 1] (NaN included).
+    pub fn validate(&self) -> Result<()> {
+        if self.n == 0 || self.n > MAX_FILTER_PARTICLES {
+            return Err(Error::InvalidConfig {
+                param: "ParticleFilter::n",
+                reason: format!(
+                    "a particle filter keeps 1 to {MAX_FILTER_PARTICLES} particles, got {}",
+                    self.n
+                ),
+            });
+        }
+        if !(0.0..=1.0).contains(&self.ess_fraction) {
+            return Err(Error::InvalidConfig {
+                param: "ParticleFilter::ess_fraction",
+                reason: format!(
+                    "the resampling threshold is a fraction of the particles, in [0, 1] (0: never \
+                     resample, 1: always), got {}",
+                    self.ess_fraction
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// A filter keeping `n` particles, resampling below half that effective size.
     pub fn new(n: usize) -> Self {
         Self {
@@ -313,12 +408,7 @@ impl<P: Pomdp> BeliefUpdater<P> for ParticleFilter {
         rng: &mut Stream,
     ) -> Result<()> {
         check_action(model, a)?;
-        if self.n == 0 {
-            return Err(Error::InvalidConfig {
-                param: "ParticleFilter::n",
-                reason: "a particle filter needs at least one particle".into(),
-            });
-        }
+        self.validate()?;
         // A belief with fewer particles than the filter keeps (a point or a few weighted start
         // states) is first drawn out to `n` particles, so that each is stepped with its own
         // randomness and the filter does not collapse onto a few successors.
@@ -341,6 +431,13 @@ impl<P: Pomdp> BeliefUpdater<P> for ParticleFilter {
             let Some((next, like)) = model.weighted_step(s, a, obs, rng)? else {
                 continue;
             };
+            if !(like.is_finite() && like >= 0.0) {
+                return Err(Error::InvalidQuery(format!(
+                    "the model's weighted step from {s:?} with action {a} gave the observation \
+                     {obs:?} the likelihood {like}: a likelihood must be finite and ≥ 0; check \
+                     the model's weighted_step (or its observation probability)"
+                )));
+            }
             let p = w * like;
             if p > 0.0 && p.is_finite() {
                 states.push(next);

@@ -15,6 +15,36 @@ use crate::pomdp::planning::Planner;
 use crate::rng::keys::{HISTORY, PLANNER, UPDATER, WORLD_START, WORLD_STEP};
 use crate::rng::{derive_seed, stable_hash, stream};
 
+/// The most steps one episode may take (10⁷): [`SimConfig::max_steps`] beyond it is refused,
+/// so that every episode ends (its actions are recorded, 8 bytes a step).
+pub const MAX_EPISODE_STEPS: usize = 10_000_000;
+
+impl SimConfig {
+    /// Checks the settings (they are public fields): [`run_episode`] does before it starts.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] for `max_steps` outside 1 to [`MAX_EPISODE_STEPS`].
+    ///
+    /// ```
+    /// use cardespot::pomdp::SimConfig;
+    /// assert!(SimConfig::default().validate().is_ok());
+    /// assert!(SimConfig::default().max_steps(0).validate().is_err());
+    /// ```
+    pub fn validate(&self) -> Result<()> {
+        if self.max_steps == 0 || self.max_steps > MAX_EPISODE_STEPS {
+            return Err(Error::InvalidConfig {
+                param: "max_steps",
+                reason: format!(
+                    "an episode takes 1 to {MAX_EPISODE_STEPS} steps \
+                     (`pomdp::MAX_EPISODE_STEPS`), got {}",
+                    self.max_steps
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// How the planner's seed of each step is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum PlannerSeeds {
@@ -51,6 +81,7 @@ impl PlannerSeeds {
 /// How an episode is simulated. The discount of the reported return is the world's
 /// ([`Pomdp::discount`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct SimConfig {
     /// The most steps an episode may take (the C++ `--simlen`, default 90).
     pub max_steps: usize,
@@ -59,6 +90,12 @@ pub struct SimConfig {
     /// Whether to record the world's states (`EpisodeResult::states`; off by default).
     pub record_states: bool,
 }
+
+setters!(SimConfig {
+    max_steps: usize,
+    planner_seeds: PlannerSeeds,
+    record_states: bool
+});
 
 impl Default for SimConfig {
     fn default() -> Self {
@@ -86,6 +123,7 @@ pub enum Termination {
 
 /// The record of one episode; `S` is the world's state type.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct EpisodeResult<S> {
     /// The episode's seed.
     pub seed: u64,
@@ -146,8 +184,30 @@ impl<S> EpisodeResult<S> {
 ///
 /// # Errors
 /// Planner and model errors, an action out of range, a non-finite world reward, an invalid
-/// initial belief, or a discount outside (0, 1]. A depleted belief is not an error: it ends
+/// initial belief, a discount outside (0, 1], a [`SimConfig`] that does not
+/// [`validate`](SimConfig::validate), or a world and a model with different discounts or
+/// numbers of actions. A depleted belief is not an error: it ends
 /// the episode with [`Termination::BeliefDepleted`].
+///
+/// ```
+/// use cardespot::models::tiger::Tiger;
+/// use cardespot::planner::{Budget, Pomcp, PomcpConfig};
+/// use cardespot::pomdp::{ExactUpdater, SimConfig, Termination, run_episode};
+///
+/// let tiger = Tiger::default();
+/// let mut planner = Pomcp::for_model(&tiger, PomcpConfig::default().budget(Budget::Trials(500)))?;
+/// let sim = SimConfig::default().max_steps(20).record_states(true);
+/// let ep = run_episode(&tiger, &tiger, &mut planner, &mut ExactUpdater::new(), 7, &sim)?;
+/// // It listens, then opens a door: the episode ends there, with the start state recorded.
+/// assert_eq!(ep.termination, Termination::Terminal);
+/// assert_eq!(ep.actions.len(), ep.steps);
+/// assert_ne!(*ep.actions.last().unwrap(), Tiger::LISTEN);
+/// assert_eq!(ep.states.len(), ep.steps + 1);
+/// // The same seed, the same episode.
+/// let again = run_episode(&tiger, &tiger, &mut planner, &mut ExactUpdater::new(), 7, &sim)?;
+/// assert_eq!(again.actions, ep.actions);
+/// # Ok::<(), cardespot::Error>(())
+/// ```
 pub fn run_episode<W, P, Pl, U>(
     world: &W,
     model: &P,
@@ -162,11 +222,24 @@ where
     Pl: Planner<P>,
     U: BeliefUpdater<P>,
 {
+    config.validate()?;
     let discount = world.discount();
     if !(discount > 0.0 && discount <= 1.0) {
         return Err(Error::InvalidConfig {
             param: "discount",
             reason: format!("the world's discount must lie in (0, 1], got {discount}"),
+        });
+    }
+    if (world.discount() - model.discount()).abs() > 1e-12 {
+        return Err(Error::InvalidConfig {
+            param: "model",
+            reason: format!(
+                "the world discounts by γ = {} but the planner's model by γ = {}: the planner \
+                 would optimise another return than the one reported; give both the same \
+                 discount",
+                world.discount(),
+                model.discount()
+            ),
         });
     }
     if world.num_actions() != model.num_actions() {

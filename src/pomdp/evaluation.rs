@@ -19,8 +19,94 @@ use crate::pomdp::stats::{Histogram, PairedDifference, mean_and_se};
 use crate::rng::derive_seed;
 use crate::rng::keys::EPISODE;
 
+/// The most episodes one evaluation runs (10⁶): it keeps every episode's record (its actions
+/// and, when asked, its states) until it ends. Run more in batches of seeds
+/// ([`evaluate_seeds`]).
+pub const MAX_EPISODES: usize = 1_000_000;
+
+/// The most histogram bins an evaluation draws ([`EvalConfig::histogram_bins`]).
+pub const MAX_HISTOGRAM_BINS: usize = 10_000;
+
+/// The most steps an evaluation records over all its episodes (2.5 · 10⁸, 2 GB of actions):
+/// `episodes × sim.max_steps` beyond it is refused up front.
+pub const MAX_RECORDED_STEPS: usize = 250_000_000;
+
+/// [`Error::InvalidConfig`] unless `bins` is 1 to [`MAX_HISTOGRAM_BINS`].
+fn check_bins(bins: usize) -> Result<()> {
+    if bins == 0 || bins > MAX_HISTOGRAM_BINS {
+        return Err(Error::InvalidConfig {
+            param: "histogram_bins",
+            reason: format!("a histogram has 1 to {MAX_HISTOGRAM_BINS} bins, got {bins}"),
+        });
+    }
+    Ok(())
+}
+
+impl EvalConfig {
+    /// Checks the settings (they are public fields): every evaluation does before it runs.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] for fewer than 2 or more than [`MAX_EPISODES`] episodes, a
+    /// histogram of 0 or more than [`MAX_HISTOGRAM_BINS`] bins, simulation settings that do
+    /// not [`validate`](SimConfig::validate), or more than [`MAX_RECORDED_STEPS`] steps in all.
+    ///
+    /// ```
+    /// use cardespot::pomdp::EvalConfig;
+    /// assert!(EvalConfig::default().validate().is_ok());
+    /// let e = EvalConfig::default().episodes(1).validate().unwrap_err();
+    /// assert!(e.to_string().contains("at least 2 episodes"));
+    /// ```
+    pub fn validate(&self) -> Result<()> {
+        check_bins(self.histogram_bins)?;
+        check_run(self.episodes, &self.sim)
+    }
+}
+
+/// [`Error::InvalidConfig`] unless `episodes` episodes of `sim` fit the limits.
+fn check_run(episodes: usize, sim: &SimConfig) -> Result<()> {
+    check_episodes(episodes)?;
+    sim.validate()?;
+    if episodes.saturating_mul(sim.max_steps) > MAX_RECORDED_STEPS {
+        return Err(Error::InvalidConfig {
+            param: "episodes",
+            reason: format!(
+                "{episodes} episodes of up to {} steps would record more than \
+                     {MAX_RECORDED_STEPS} steps (`pomdp::MAX_RECORDED_STEPS`): run fewer \
+                     episodes or shorter ones, or run them in batches of seeds with \
+                     `evaluate_seeds`",
+                sim.max_steps
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// [`Error::InvalidConfig`] unless `n` is 2 to [`MAX_EPISODES`].
+fn check_episodes(n: usize) -> Result<()> {
+    if n < 2 {
+        return Err(Error::InvalidConfig {
+            param: "episodes",
+            reason: format!(
+                "an evaluation's mean ± standard error needs at least 2 episodes, got {n}: run \
+                 more, or run one episode with `run_episode`"
+            ),
+        });
+    }
+    if n > MAX_EPISODES {
+        return Err(Error::InvalidConfig {
+            param: "episodes",
+            reason: format!(
+                "an evaluation runs 2 to {MAX_EPISODES} episodes, got {n}: run more in batches \
+                 of seeds with `evaluate_seeds`"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// How an evaluation runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct EvalConfig {
     /// The number of episodes.
     pub episodes: usize,
@@ -33,6 +119,14 @@ pub struct EvalConfig {
     /// The number of histogram bins.
     pub histogram_bins: usize,
 }
+
+setters!(EvalConfig {
+    episodes: usize,
+    seed: u64,
+    sim: SimConfig,
+    progress: bool,
+    histogram_bins: usize
+});
 
 impl EvalConfig {
     /// The seed of episode `i`: `derive_seed(seed, EPISODE, i)`.
@@ -55,6 +149,7 @@ impl Default for EvalConfig {
 
 /// The summary of an evaluation; `S` is the world's state type.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Evaluation<S> {
     /// Every episode, in seed order.
     pub episodes: Vec<EpisodeResult<S>>,
@@ -87,14 +182,11 @@ impl<S> Evaluation<S> {
     /// Summarises episode records.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] when there are no episodes.
+    /// [`Error::InvalidConfig`] for fewer than two episodes (no standard error) or more than
+    /// [`MAX_EPISODES`], or `bins` outside 1 to [`MAX_HISTOGRAM_BINS`].
     pub fn from_episodes(episodes: Vec<EpisodeResult<S>>, bins: usize) -> Result<Self> {
-        if episodes.is_empty() {
-            return Err(Error::InvalidConfig {
-                param: "episodes",
-                reason: "an evaluation needs at least one episode".into(),
-            });
-        }
+        check_episodes(episodes.len())?;
+        check_bins(bins)?;
         let n = episodes.len() as f64;
         let returns: Vec<f64> = episodes.iter().map(|e| e.discounted_return).collect();
         let (mean, std_error) = mean_and_se(&returns);
@@ -245,6 +337,28 @@ where
 ///
 /// # Errors
 /// As [`evaluate_seeds`].
+///
+/// ```
+/// use cardespot::models::tiger::Tiger;
+/// use cardespot::planner::{Budget, Pomcp, PomcpConfig};
+/// use cardespot::pomdp::{EvalConfig, ExactUpdater, SimConfig, evaluate, evaluate_in};
+///
+/// let tiger = Tiger::default();
+/// let config = PomcpConfig::default().budget(Budget::Trials(300));
+/// let planner = Pomcp::for_model(&tiger, config)?;
+/// let cfg = EvalConfig::default().episodes(40).sim(SimConfig::default().max_steps(20));
+/// let planned = evaluate(&tiger, || planner.clone(), ExactUpdater::new, &cfg)?;
+/// // A model whose sensor is worse than the world's plans for it, and is judged in the world.
+/// let poor_ears = Tiger { accuracy: 0.6, ..Tiger::default() };
+/// let mismatched = evaluate_in(&tiger, &poor_ears, || planner.clone(), ExactUpdater::new, &cfg)?;
+/// let (lo, hi) = planned.ci95();
+/// assert!(lo < planned.mean && planned.mean < hi);
+/// // Same seeds, so the two can be compared pairwise.
+/// let d = planned.paired_difference(&mismatched)?;
+/// assert_eq!(d.pairs, 40);
+/// assert!(d.std_error.is_finite());
+/// # Ok::<(), cardespot::Error>(())
+/// ```
 pub fn evaluate_in<W, P, Pl, U, FP, FU>(
     world: &W,
     model: &P,
@@ -260,6 +374,7 @@ where
     FP: Fn() -> Pl + Sync,
     FU: Fn() -> U + Sync,
 {
+    config.validate()?;
     let seeds: Vec<u64> = (0..config.episodes as u64)
         .map(|i| config.episode_seed(i))
         .collect();
@@ -284,7 +399,30 @@ where
 /// [`TerminalBar`](crate::progress::TerminalBar), or the caller's own observer.
 ///
 /// # Errors
-/// [`Error::InvalidConfig`] for an empty seed list; the first episode error in seed order.
+/// [`Error::InvalidConfig`] for fewer than 2 or more than [`MAX_EPISODES`] seeds, simulation
+/// settings that do not [`validate`](SimConfig::validate), or more than [`MAX_RECORDED_STEPS`]
+/// steps in all; the first episode error in seed order.
+///
+/// ```
+/// use cardespot::models::tiger::Tiger;
+/// use cardespot::planner::{Budget, Pomcp, PomcpConfig};
+/// use cardespot::pomdp::{Evaluation, ExactUpdater, SimConfig, evaluate_seeds};
+/// use cardespot::progress::Quiet;
+///
+/// let tiger = Tiger::default();
+/// let planner = Pomcp::for_model(&tiger, PomcpConfig::default().budget(Budget::Trials(200)))?;
+/// let sim = SimConfig::default().max_steps(20);
+/// // Two batches of seeds, then one summary: as one evaluation of all six.
+/// let mut episodes = Vec::new();
+/// for batch in [[1, 2, 3], [4, 5, 6]] {
+///     let run = evaluate_seeds(&tiger, &tiger, || planner.clone(), ExactUpdater::new, &batch, &sim, &Quiet)?;
+///     episodes.extend(run);
+/// }
+/// assert_eq!(episodes.iter().map(|e| e.seed).collect::<Vec<_>>(), [1, 2, 3, 4, 5, 6]);
+/// let summary = Evaluation::from_episodes(episodes, 5)?;
+/// assert_eq!(summary.histogram.counts.iter().sum::<usize>(), 6);
+/// # Ok::<(), cardespot::Error>(())
+/// ```
 pub fn evaluate_seeds<W, P, Pl, U, FP, FU>(
     world: &W,
     model: &P,
@@ -302,12 +440,7 @@ where
     FP: Fn() -> Pl + Sync,
     FU: Fn() -> U + Sync,
 {
-    if seeds.is_empty() {
-        return Err(Error::InvalidConfig {
-            param: "episodes",
-            reason: "an evaluation needs at least one episode".into(),
-        });
-    }
+    check_run(seeds.len(), sim)?;
     let n = seeds.len();
     progress.start(n as u64, "episodes");
     // One worker per thread, each with its own planner and updater, pulling episode indices

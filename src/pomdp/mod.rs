@@ -29,9 +29,16 @@ mod planning;
 mod stats;
 mod table;
 
-pub use belief::{BeliefUpdater, ExactUpdater, ParticleBelief, ParticleFilter};
-pub use episode::{EpisodeResult, PlannerSeeds, SimConfig, Termination, run_episode};
-pub use evaluation::{EvalConfig, Evaluation, evaluate, evaluate_in, evaluate_seeds};
+pub use belief::{
+    BeliefUpdater, ExactUpdater, MAX_FILTER_PARTICLES, ParticleBelief, ParticleFilter,
+};
+pub use episode::{
+    EpisodeResult, MAX_EPISODE_STEPS, PlannerSeeds, SimConfig, Termination, run_episode,
+};
+pub use evaluation::{
+    EvalConfig, Evaluation, MAX_EPISODES, MAX_HISTOGRAM_BINS, MAX_RECORDED_STEPS, evaluate,
+    evaluate_in, evaluate_seeds,
+};
 pub use finite::{ExplicitPomdp, FinitePomdp, JointOutcome, Transition, weigh_by_obs_prob};
 pub use mdp::{MdpSolution, solve_mdp};
 pub use model::{

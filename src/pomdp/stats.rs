@@ -61,6 +61,7 @@ impl fmt::Display for Histogram {
 /// The mean of paired differences of two evaluations over the same episode seeds (common
 /// random numbers), with its standard error.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct PairedDifference {
     /// Episodes paired.
     pub pairs: usize,
@@ -80,8 +81,9 @@ impl PairedDifference {
     }
 }
 
-/// The mean and its standard error (infinite for fewer than two values).
+/// The mean and its standard error, of at least two values (the evaluations check the count).
 pub(crate) fn mean_and_se(xs: &[f64]) -> (f64, f64) {
+    debug_assert!(xs.len() >= 2, "a standard error needs two values");
     let n = xs.len() as f64;
     let mean = xs.iter().sum::<f64>() / n.max(1.0);
     if xs.len() < 2 {

@@ -3,5 +3,7 @@
 //! stack and parameter file (fixed proptest seeds). `.ci/run` runs this binary again under a
 //! memory cap and a watchdog.
 
+mod belief_props;
+mod limits;
 mod probes;
 mod props;

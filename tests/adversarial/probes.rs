@@ -75,10 +75,7 @@ fn an_index_past_u32_does_not_alias_index_zero() {
 fn the_same_failure_without_recording() {
     // The bridge runs models with `Record::Nothing`, where duplicate addresses are not
     // checked: the index check must not depend on recording.
-    let opts = EnumerateOptions {
-        record: Record::Nothing,
-        ..EnumerateOptions::default()
-    };
+    let opts = EnumerateOptions::default().record(Record::Nothing);
     let e = enumerate_with(&indexed_coins(&[0, 1 << 32]), opts).unwrap_err();
     assert!(matches!(e, Error::InvalidIndex { .. }), "{e:?}");
 }
@@ -95,11 +92,9 @@ fn huge_uniform(n: usize) -> usize {
 #[test]
 fn a_support_past_u32_is_not_cut_to_its_low_bits() {
     // Before: UniformInt::new(2^32 + 2) enumerated 2 outcomes with evidence 4.7e-10.
-    let opts = EnumerateOptions {
-        record: Record::Nothing,
-        max_executions: 1000,
-        ..EnumerateOptions::default()
-    };
+    let opts = EnumerateOptions::default()
+        .record(Record::Nothing)
+        .max_executions(1000);
     let e = enumerate_with(&huge_uniform((1usize << 32) + 2), opts).unwrap_err();
     assert!(
         matches!(e, Error::TooManyExecutions { limit: 1000 }),
@@ -183,21 +178,13 @@ fn an_endless_loop_of_sites_stops_with_an_error() {
         ),
         "{e:?}"
     );
-    let opts = ImportanceOptions {
-        particles: 3,
-        max_sites: 50,
-        ..ImportanceOptions::default()
-    };
+    let opts = ImportanceOptions::default().particles(3).max_sites(50);
     let e = importance_with(&until_tails(1.0), opts).unwrap_err();
     assert!(matches!(e, Error::TooManySites { limit: 50 }), "{e:?}");
     // A fair coin ends: P(t = 0) = 1/2, within 4 standard errors of 2,000 particles.
     let q = importance_with(
         &until_tails(0.5),
-        ImportanceOptions {
-            particles: 2000,
-            seed: 3,
-            ..ImportanceOptions::default()
-        },
+        ImportanceOptions::default().particles(2000).seed(3),
     )
     .unwrap();
     let p0 = q.probability(|t| *t == 0).mean;
@@ -226,10 +213,10 @@ fn two_flips_then_impossible() -> usize {
 fn the_site_limit_holds_for_models_without_loops_too() {
     // Pruned runs count too: past the limit it is TooManySites, not the ZeroEvidence of a
     // query whose every run was pruned.
-    let limited = |max_sites| ImportanceOptions {
-        particles: 5,
-        max_sites,
-        ..ImportanceOptions::default()
+    let limited = |max_sites| {
+        ImportanceOptions::default()
+            .particles(5)
+            .max_sites(max_sites)
     };
     let e = importance_with(&two_flips_then_impossible(), limited(2)).unwrap_err();
     assert!(matches!(e, Error::TooManySites { limit: 2 }), "{e:?}");
@@ -238,40 +225,15 @@ fn the_site_limit_holds_for_models_without_loops_too() {
     // Sites outside loops are counted during the run and checked once it ends (only indexed
     // sites, those of loops, are checked as they are visited): the same error either way.
     let too_many = |e: &Error| matches!(e, Error::TooManySites { limit: 2 });
-    let opts = ImportanceOptions {
-        particles: 5,
-        max_sites: 2,
-        ..ImportanceOptions::default()
-    };
+    let opts = ImportanceOptions::default().particles(5).max_sites(2);
     let e = importance_with(&three_flips(), opts.clone()).unwrap_err();
     assert!(too_many(&e), "{e:?}");
-    let e = enumerate_with(
-        &three_flips(),
-        EnumerateOptions {
-            max_sites: 2,
-            ..EnumerateOptions::default()
-        },
-    )
-    .unwrap_err();
+    let e = enumerate_with(&three_flips(), EnumerateOptions::default().max_sites(2)).unwrap_err();
     assert!(too_many(&e), "{e:?}");
     // At the limit it runs: E[heads] = 3/2 exactly.
-    let q = enumerate_with(
-        &three_flips(),
-        EnumerateOptions {
-            max_sites: 3,
-            ..EnumerateOptions::default()
-        },
-    )
-    .unwrap();
+    let q = enumerate_with(&three_flips(), EnumerateOptions::default().max_sites(3)).unwrap();
     assert!((q.expectation(|h| *h as f64) - 1.5).abs() < 1e-12);
-    let q = importance_with(
-        &three_flips(),
-        ImportanceOptions {
-            max_sites: 3,
-            ..opts
-        },
-    )
-    .unwrap();
+    let q = importance_with(&three_flips(), opts.max_sites(3)).unwrap();
     assert_eq!(q.len(), 5);
 }
 
@@ -288,10 +250,7 @@ fn coins(n: usize) -> usize {
 #[test]
 fn an_enumeration_that_outgrows_memory_stops_with_the_figure() {
     // Before: 24 coin flips, recorded, aborted on memory before the execution limit.
-    let opts = EnumerateOptions {
-        memory_limit: 1 << 20,
-        ..EnumerateOptions::default()
-    };
+    let opts = EnumerateOptions::default().memory_limit(1 << 20);
     let e = enumerate_with(&coins(24), opts).unwrap_err();
     assert!(
         matches!(e, Error::MemoryLimit { what: "exact enumeration", limit, .. } if limit == 1 << 20),
@@ -300,11 +259,9 @@ fn an_enumeration_that_outgrows_memory_stops_with_the_figure() {
     // Not recording, 2^16 executions fit in 4 MiB (and the answer is exact: E[heads] = 8).
     let q = enumerate_with(
         &coins(16),
-        EnumerateOptions {
-            record: Record::Nothing,
-            memory_limit: 4 << 20,
-            ..EnumerateOptions::default()
-        },
+        EnumerateOptions::default()
+            .record(Record::Nothing)
+            .memory_limit(4 << 20),
     )
     .unwrap();
     let mean: f64 = q.iter().map(|(p, h)| p * *h as f64).sum();
@@ -314,10 +271,7 @@ fn an_enumeration_that_outgrows_memory_stops_with_the_figure() {
 #[test]
 fn too_many_particles_are_refused_before_allocating() {
     // Before: particles = usize::MAX overflowed a capacity and panicked.
-    let opts = ImportanceOptions {
-        particles: usize::MAX,
-        ..ImportanceOptions::default()
-    };
+    let opts = ImportanceOptions::default().particles(usize::MAX);
     let e = importance_with(&coins(3), opts).unwrap_err();
     assert!(
         matches!(
@@ -335,11 +289,7 @@ fn too_many_particles_are_refused_before_allocating() {
 fn long_runs_still_catch_a_repeated_address() {
     // The repeat check switches from a scan to a hash set on long runs: 100,000 distinct
     // indexed sites are fine, and a repeat after many sites is still caught.
-    let opts = ImportanceOptions {
-        particles: 1,
-        seed: 5,
-        ..ImportanceOptions::default()
-    };
+    let opts = ImportanceOptions::default().particles(1).seed(5);
     let q = importance_with(&coins(100_000), opts).unwrap();
     assert_eq!(q.len(), 1);
     let e = repeated_late().enumerate().unwrap_err();
@@ -372,10 +322,7 @@ fn despot_error(cfg: DespotConfig) -> Error {
 #[test]
 fn a_time_budget_that_would_overflow_the_clock_is_refused() {
     // Before: Budget::Time(Duration::MAX) passed validation and the search panicked.
-    let e = despot_error(DespotConfig {
-        budget: Budget::Time(Duration::MAX),
-        ..DespotConfig::default()
-    });
+    let e = despot_error(DespotConfig::default().budget(Budget::Time(Duration::MAX)));
     assert!(
         matches!(
             e,
@@ -386,20 +333,15 @@ fn a_time_budget_that_would_overflow_the_clock_is_refused() {
         ),
         "{e:?}"
     );
-    let e = Pomcp::<Tiger>::new(PomcpConfig {
-        budget: Budget::Time(Duration::MAX),
-        ..PomcpConfig::default()
-    })
-    .unwrap_err();
+    let e = Pomcp::<Tiger>::new(PomcpConfig::default().budget(Budget::Time(Duration::MAX)))
+        .unwrap_err();
     assert_eq!(e.param, "budget", "{e:?}");
     // The longest accepted budget still searches (and stops when the tree is solved).
     assert!(
-        DespotConfig {
-            budget: Budget::Time(Budget::MAX_TIME),
-            ..DespotConfig::default()
-        }
-        .validate()
-        .is_ok()
+        DespotConfig::default()
+            .budget(Budget::Time(Budget::MAX_TIME))
+            .validate()
+            .is_ok()
     );
 }
 
@@ -407,10 +349,7 @@ fn a_time_budget_that_would_overflow_the_clock_is_refused() {
 fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
     // Before: depth usize::MAX overflowed a capacity, 2^31 aborted allocating 17 GB, and
     // K = 10^6 took 2.8 GB whatever the trial count (a K × D table of streams).
-    let e = despot_error(DespotConfig {
-        depth: usize::MAX,
-        ..DespotConfig::default()
-    });
+    let e = despot_error(DespotConfig::default().depth(usize::MAX));
     assert!(
         matches!(e, Error::InvalidConfig { param: "depth", .. }),
         "{e:?}"
@@ -418,17 +357,12 @@ fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
     // Now a search sets aside a few bytes per scenario and a stream table of at most 16 MiB:
     // K = 10^6 passes, K = 10^8 (1.2 GB before the first trial) is refused with the figure.
     assert!(
-        DespotConfig {
-            scenarios: 1_000_000,
-            ..DespotConfig::default()
-        }
-        .validate()
-        .is_ok()
+        DespotConfig::default()
+            .scenarios(1_000_000)
+            .validate()
+            .is_ok()
     );
-    let e = despot_error(DespotConfig {
-        scenarios: 100_000_000,
-        ..DespotConfig::default()
-    });
+    let e = despot_error(DespotConfig::default().scenarios(100_000_000));
     assert!(
         matches!(
             e,
@@ -442,31 +376,23 @@ fn depths_and_scenario_counts_that_cannot_fit_are_refused_with_the_figure() {
     assert!(e.to_string().contains("bytes"), "{e}");
     // Raising the limit is the way out.
     assert!(
-        DespotConfig {
-            scenarios: 100_000_000,
-            memory_limit: 4 << 30,
-            ..DespotConfig::default()
-        }
-        .validate()
-        .is_ok()
+        DespotConfig::default()
+            .scenarios(100_000_000)
+            .memory_limit(4 << 30)
+            .validate()
+            .is_ok()
     );
     // A deep search no longer costs K × D up front: D = 10^6 (16 GB of streams before) runs.
     use cardespot::pomdp::{ParticleBelief, Pomdp};
     let tiger = Tiger::default();
     let belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();
-    let deep = DespotConfig {
-        depth: 1_000_000,
-        budget: Budget::Trials(5),
-        ..DespotConfig::default()
-    };
+    let deep = DespotConfig::default()
+        .depth(1_000_000)
+        .budget(Budget::Trials(5));
     let mut p = Despot::new(deep, TrivialLowerBound, TrivialUpperBound).unwrap();
     assert!(deep.up_front_bytes(1) < 30e6, "{}", deep.up_front_bytes(1));
     assert_eq!(p.search(&tiger, &belief, 3).unwrap().trials, 5);
-    let e = Pomcp::<Tiger>::new(PomcpConfig {
-        depth: MAX_DEPTH + 1,
-        ..PomcpConfig::default()
-    })
-    .unwrap_err();
+    let e = Pomcp::<Tiger>::new(PomcpConfig::default().depth(MAX_DEPTH + 1)).unwrap_err();
     assert_eq!(e.param, "depth", "{e:?}");
 }
 
@@ -496,40 +422,12 @@ fn fit_error(cfg: MapConfig) -> Error {
 fn adam_settings_are_validated() {
     // Before: β₁ = 2 or ε = −1 returned Ok with a wrong fit.
     for (adam, param) in [
-        (
-            AdamConfig {
-                beta1: 2.0,
-                ..AdamConfig::default()
-            },
-            "adam.beta1",
-        ),
-        (
-            AdamConfig {
-                beta2: 1.0,
-                ..AdamConfig::default()
-            },
-            "adam.beta2",
-        ),
-        (
-            AdamConfig {
-                eps: -1.0,
-                ..AdamConfig::default()
-            },
-            "adam.eps",
-        ),
-        (
-            AdamConfig {
-                lr: f64::INFINITY,
-                ..AdamConfig::default()
-            },
-            "adam.lr",
-        ),
+        (AdamConfig::default().beta1(2.0), "adam.beta1"),
+        (AdamConfig::default().beta2(1.0), "adam.beta2"),
+        (AdamConfig::default().eps(-1.0), "adam.eps"),
+        (AdamConfig::default().lr(f64::INFINITY), "adam.lr"),
     ] {
-        let e = fit_error(MapConfig {
-            adam,
-            steps: 10,
-            ..MapConfig::default()
-        });
+        let e = fit_error(MapConfig::default().adam(adam).steps(10));
         assert!(
             matches!(e, Error::InvalidConfig { param: p, .. } if p == param),
             "{param}: {e:?}"
@@ -541,28 +439,17 @@ fn adam_settings_are_validated() {
 fn learner_sizes_that_would_abort_or_hang_are_refused() {
     // Before: steps = usize::MAX panicked, 2^34 aborted allocating 137 GB, and a mini-batch
     // of 2^40 records hung.
-    let e = fit_error(MapConfig {
-        steps: usize::MAX,
-        ..MapConfig::default()
-    });
+    let e = fit_error(MapConfig::default().steps(usize::MAX));
     assert!(
         matches!(e, Error::InvalidConfig { param: "steps", .. }),
         "{e:?}"
     );
-    let e = fit_error(MapConfig {
-        steps: 10,
-        batch: Some(1 << 40),
-        ..MapConfig::default()
-    });
+    let e = fit_error(MapConfig::default().steps(10).batch(Some(1 << 40)));
     assert!(
         matches!(e, Error::InvalidConfig { param: "batch", .. }),
         "{e:?}"
     );
-    let e = fit_error(MapConfig {
-        steps: 10,
-        rel_tol: Some(f64::NAN),
-        ..MapConfig::default()
-    });
+    let e = fit_error(MapConfig::default().steps(10).rel_tol(Some(f64::NAN)));
     assert!(
         matches!(
             e,
@@ -710,14 +597,11 @@ fn learned_dynamics_refuse_vectors_off_the_simplex() {
 #[test]
 fn a_learning_rate_that_drives_a_parameter_to_its_edge_is_divergence() {
     // Before: the fit reported zero evidence in the data, which is possible at the start.
-    let e = fit_error(MapConfig {
-        adam: AdamConfig {
-            lr: 1e6,
-            ..AdamConfig::default()
-        },
-        steps: 50,
-        ..MapConfig::default()
-    });
+    let e = fit_error(
+        MapConfig::default()
+            .adam(AdamConfig::default().lr(1e6))
+            .steps(50),
+    );
     assert!(matches!(e, Error::Diverged { .. }), "{e:?}");
     assert!(e.to_string().contains("learning rate"), "{e}");
 }
@@ -787,10 +671,7 @@ fn an_upper_bound_below_the_lower_bound_is_reported() {
     // Before: the bound was silently raised to the lower bound and the search ran 0 trials.
     let tiger = Tiger::default();
     let belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();
-    let cfg = DespotConfig {
-        budget: Budget::Trials(50),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default().budget(Budget::Trials(50));
     let mut bad = Despot::new(cfg, DefaultPolicyLowerBound::new(RandomPolicy), TooLow).unwrap();
     let stats = bad.search(&tiger, &belief, 1).unwrap();
     assert!(stats.bounds_crossed >= 1, "{stats:?}");
@@ -806,10 +687,7 @@ fn an_upper_bound_below_the_lower_bound_is_reported() {
     assert_eq!(stats.bounds_crossed, 0, "{stats:?}");
     assert!(stats.trials > 0);
     // Asked to refuse crossed bounds, the search names the node's depth and both values.
-    let strict = DespotConfig {
-        crossed_bounds: cardespot::planner::CrossedBounds::Refuse,
-        ..cfg
-    };
+    let strict = cfg.crossed_bounds(cardespot::planner::CrossedBounds::Refuse);
     let mut bad = Despot::new(strict, DefaultPolicyLowerBound::new(RandomPolicy), TooLow).unwrap();
     let e = bad.search(&tiger, &belief, 1).unwrap_err();
     assert!(
@@ -830,16 +708,17 @@ fn an_upper_bound_below_the_lower_bound_is_reported() {
 fn a_last_step_that_makes_the_data_impossible_is_divergence() {
     // Found by tests/adversarial_props.rs: with one huge step the fit returned p = 0 exactly,
     // under which the data's heads are impossible, as an Ok result.
-    let e = fit_error(MapConfig {
-        adam: AdamConfig {
-            lr: 1e6,
-            beta1: 0.001,
-            beta2: 0.001,
-            eps: 0.001,
-        },
-        steps: 1,
-        ..MapConfig::default()
-    });
+    let e = fit_error(
+        MapConfig::default()
+            .adam(
+                AdamConfig::default()
+                    .lr(1e6)
+                    .beta1(0.001)
+                    .beta2(0.001)
+                    .eps(0.001),
+            )
+            .steps(1),
+    );
     assert!(matches!(e, Error::Diverged { .. }), "{e:?}");
 }
 
@@ -861,7 +740,7 @@ fn weights_whose_sum_overflows_still_normalise() {
 
 #[test]
 fn evaluations_of_zero_or_one_episode_say_what_they_cannot_tell() {
-    use cardespot::pomdp::{EpisodeResult, Evaluation, Termination};
+    use cardespot::pomdp::{EpisodeResult, Evaluation};
     // Before: zero episodes gave a mean of −0.0, and one episode a standard error of 0.
     let e = Evaluation::<u8>::from_episodes(vec![], 10).unwrap_err();
     assert!(
@@ -874,22 +753,53 @@ fn evaluations_of_zero_or_one_episode_say_what_they_cannot_tell() {
         ),
         "{e:?}"
     );
-    let one = EpisodeResult::<u8> {
-        seed: 0,
-        discounted_return: 3.0,
-        total_reward: 3.0,
-        steps: 1,
-        termination: Termination::Terminal,
-        planning_time: Duration::ZERO,
-        max_step_time: Duration::ZERO,
-        trials: 0,
-        model_steps: 0,
-        actions: vec![0],
-        states: vec![],
+    // Before: one episode reported SE ∞ and CI (−∞, ∞); now it is refused, saying why.
+    let tiger = Tiger::default();
+    let cfg = |n| {
+        cardespot::pomdp::EvalConfig::default()
+            .episodes(n)
+            .sim(cardespot::pomdp::SimConfig::default().max_steps(4))
     };
-    let eval = Evaluation::from_episodes(vec![one], 10).unwrap();
-    assert_eq!(eval.mean, 3.0);
-    assert_eq!(eval.std_error, f64::INFINITY);
+    let planner = || {
+        cardespot::planner::Pomcp::new(
+            cardespot::planner::PomcpConfig::default()
+                .budget(cardespot::planner::Budget::Trials(50)),
+        )
+        .unwrap()
+    };
+    let said_why = |e: &Error| {
+        matches!(e, Error::InvalidConfig { param: "episodes", reason }
+            if reason.contains("at least 2 episodes") && reason.contains("run_episode"))
+    };
+    let e = cardespot::pomdp::evaluate(
+        &tiger,
+        planner,
+        cardespot::pomdp::ExactUpdater::new,
+        &cfg(1),
+    )
+    .unwrap_err();
+    assert!(said_why(&e), "{e:?}");
+    let eval = cardespot::pomdp::evaluate(
+        &tiger,
+        planner,
+        cardespot::pomdp::ExactUpdater::new,
+        &cfg(2),
+    )
+    .unwrap();
+    let one: Vec<EpisodeResult<_>> = eval.episodes[..1].to_vec();
+    let e = Evaluation::from_episodes(one, 10).unwrap_err();
+    assert!(said_why(&e), "{e:?}");
+    // Two returns: mean (r₁ + r₂) / 2, sample std |r₁ − r₂| / √2, SE |r₁ − r₂| / 2.
+    let (r1, r2) = (
+        eval.episodes[0].discounted_return,
+        eval.episodes[1].discounted_return,
+    );
+    assert!((eval.mean - (r1 + r2) / 2.0).abs() < 1e-12);
+    assert!(
+        (eval.std_error - (r1 - r2).abs() / 2.0).abs() < 1e-12,
+        "{}",
+        eval.std_error
+    );
 }
 
 #[test]
@@ -965,10 +875,7 @@ fn a_model_without_actions_is_refused_by_both_planners() {
     use cardespot::pomdp::{ParticleBelief, Planner, Pomdp};
     // Before: DESPOT and its bounds indexed action 0 of an empty action set and panicked.
     let belief = ParticleBelief::from_weighted(NoActions.initial_belief()).unwrap();
-    let cfg = DespotConfig {
-        budget: Budget::Trials(10),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default().budget(Budget::Trials(10));
     let mut despot = Despot::new(cfg, TrivialLowerBound, TrivialUpperBound).unwrap();
     let e = despot.plan(&NoActions, &belief, 1).unwrap_err();
     assert!(
@@ -981,14 +888,21 @@ fn a_model_without_actions_is_refused_by_both_planners() {
         ),
         "{e:?}"
     );
-    let mut pomcp = Pomcp::for_model(
-        &NoActions,
-        PomcpConfig {
-            budget: Budget::Trials(10),
-            ..PomcpConfig::default()
-        },
-    )
-    .unwrap();
+    // `Pomcp::for_model` checks the model as `Despot::for_model` does; a planner built
+    // without it refuses at its first plan.
+    let cfg = PomcpConfig::default().budget(Budget::Trials(10));
+    let e = Pomcp::for_model(&NoActions, cfg).err().unwrap();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidConfig {
+                param: "num_actions",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let mut pomcp = Pomcp::<NoActions>::new(cfg).unwrap();
     let e = pomcp.plan(&NoActions, &belief, 1).unwrap_err();
     assert!(
         matches!(
@@ -1037,12 +951,10 @@ fn rain_gauge(reading: f64, sigma: f64) -> bool {
 fn an_estimated_probability_never_leaves_the_unit_interval() {
     // Found by tests/adversarial_props.rs: the normalised weights of the matching particles
     // summed to 1.0000000000000002.
-    let opts = ImportanceOptions {
-        particles: 31,
-        seed: 1_842_789_035_552_494_144,
-        max_sites: 2,
-        ..ImportanceOptions::default()
-    };
+    let opts = ImportanceOptions::default()
+        .particles(31)
+        .seed(1_842_789_035_552_494_144)
+        .max_sites(2);
     let q = importance_with(&rain_gauge(3.0335494813528916, 0.11265800378393918), opts).unwrap();
     let p = q.probability(|r| *r);
     assert!((0.0..=1.0).contains(&p.mean), "{p:?}");

@@ -195,19 +195,10 @@ mod planners {
         #[test]
         fn despot_settings(k in size(), d in size(), lambda in real(), xi in real(),
                            eps in real(), b in budget(), cap in prop::option::of(0u64..5)) {
-            let cfg = DespotConfig {
-                scenarios: k,
-                depth: d,
-                lambda,
-                xi,
-                epsilon0: eps,
-                budget: b,
-                max_trials: cap,
-                ..DespotConfig::default()
-            };
+            let cfg = DespotConfig::default().scenarios(k).depth(d).lambda(lambda).xi(xi).epsilon0(eps).budget(b).max_trials(cap);
             let made = cfg.validate().and_then(|()| {
                 Despot::new(
-                    DespotConfig { budget: runnable(b), ..cfg },
+                    cfg.budget(runnable(b)),
                     DefaultPolicyLowerBound::new(RandomPolicy),
                     TrivialUpperBound,
                 )
@@ -219,20 +210,13 @@ mod planners {
         fn pomcp_settings(d in size(), c in real(), b in budget(), n in size(), tries in size(),
                           own in any::<bool>(), reuse in any::<bool>(),
                           cap in prop::option::of(0u64..5)) {
-            let cfg = PomcpConfig {
-                budget: b,
-                max_simulations: cap,
-                depth: d,
-                exploration: if c.is_nan() { Exploration::FromRewardRange } else { Exploration::Fixed(c) },
-                reuse_tree: reuse,
-                belief: if own {
+            let cfg = PomcpConfig::default().budget(b).max_simulations(cap).depth(d).exploration(if c.is_nan() { Exploration::FromRewardRange } else { Exploration::Fixed(c) }).reuse_tree(reuse).belief(if own {
                     RootBelief::Own { particles: n, tries_per_particle: tries }
                 } else {
                     RootBelief::Given
-                },
-            };
+                });
             let made = cfg.validate().and_then(|()| {
-                Pomcp::<Tiger>::new(PomcpConfig { budget: runnable(b), ..cfg })
+                Pomcp::<Tiger>::new(cfg.budget(runnable(b)))
             });
             outcome(made)?;
         }
@@ -302,15 +286,13 @@ mod learner {
             for i in 0..10 {
                 d.push_values([i % 3 == 0]).unwrap();
             }
-            let cfg = MapConfig {
-                adam: AdamConfig { lr, beta1: b1, beta2: b2, eps },
-                // Long fits that pass validation run 20 steps here.
-                steps: if steps > 20 && steps <= cardespot::learn::MAX_STEPS { 20 } else { steps },
-                batch,
-                rel_tol: tol,
-                max_paths: paths,
-                ..MapConfig::default()
-            };
+            // Long fits that pass validation run 20 steps here.
+            let cfg = MapConfig::default()
+                .adam(AdamConfig::default().lr(lr).beta1(b1).beta2(b2).eps(eps))
+                .steps(if steps > 20 && steps <= cardespot::learn::MAX_STEPS { 20 } else { steps })
+                .batch(batch)
+                .rel_tol(tol)
+                .max_paths(paths);
             match fit_map(&coin::<Var>(), &d.group(), &cfg) {
                 Ok(fit) => {
                     FITS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -390,7 +372,7 @@ mod queries {
                 }
                 Err(e) => prop_assert!(typed(&e), "enumerate: {e:?}"),
             }
-            let opts = ImportanceOptions { particles, seed, max_sites, ..ImportanceOptions::default() };
+            let opts = ImportanceOptions::default().particles(particles).seed(seed).max_sites(max_sites);
             match importance_with(&model, opts) {
                 Ok(q) => {
                     let p = q.probability(|r| *r);
@@ -733,6 +715,9 @@ mod parameter_files {
             1 => Just("x".to_string()),
             1 => Just("p[".to_string()),
             1 => Just(String::new()),
+            // A key with a space no longer matches the site `p`.
+            1 => Just("p ".to_string()),
+            1 => Just(" p".to_string()),
         ]
     }
 
@@ -778,7 +763,8 @@ mod parameter_files {
 
     /// The value the file implies for P(x), or `None` when it must be refused.
     fn implied(params: &Params) -> Option<f64> {
-        if !(params.model.is_empty() || params.model == "weighted_coin") {
+        // The model's name must match exactly: an empty name no longer skips the check.
+        if params.model != "weighted_coin" {
             return None;
         }
         let [only] = params.params.as_slice() else {

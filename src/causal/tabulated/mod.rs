@@ -100,6 +100,7 @@ where
         problem: &P,
         states: impl IntoIterator<Item = P::State>,
         inference: Inference,
+        allow_never_taken: bool,
     ) -> Result<Self> {
         let t0 = Instant::now();
         let bridge = Bridge::new(problem)?;
@@ -133,6 +134,9 @@ where
             });
         };
         let placeholder = first.obs;
+        if !allow_never_taken {
+            refuse_never_taken::<P>(&c.never_taken, &states, &c.reflex_cum, n_actions)?;
+        }
         let path = c.path_rewards;
         if let Some((lo, hi)) = problem.given_reward_range()
             && (path.0 < lo || path.1 > hi)
@@ -262,6 +266,51 @@ where
                 (q > 0.0).then(|| P::Action::from_index(k).map(|a| (a, q)))?
             })
     }
+}
+
+/// [`Error::InvalidConfig`] for the first row with no outcome that a planner can reach: under
+/// a felt reflex, only rows of a reflex felt with positive probability (the others' states
+/// never occur).
+fn refuse_never_taken<P: Spec>(
+    never: &[NeverTaken<P::State, P::Action>],
+    states: &StateIndex<P::State>,
+    reflex_cum: &[f64],
+    n: usize,
+) -> Result<()>
+where
+    P::State: Eq + Hash,
+{
+    let reachable = |t: &&NeverTaken<P::State, P::Action>| match t.reflex {
+        None => true,
+        Some(r) => states.get(&t.state).is_some_and(|i| {
+            let k = r.index();
+            let before = if k == 0 {
+                0.0
+            } else {
+                reflex_cum[i * n + k - 1]
+            };
+            reflex_cum[i * n + k] - before > 0.0
+        }),
+    };
+    let mut rows = never.iter().filter(reachable);
+    let Some(first) = rows.next() else {
+        return Ok(());
+    };
+    let more = rows.count();
+    Err(Error::InvalidConfig {
+        param: "never_taken",
+        reason: format!(
+            "the reflex never takes {:?} at {:?}{} ({} row(s) in all): under these semantics \
+             the model has no outcome for it there; call `.allow_never_taken()` before \
+             `.tabulate(..)` to end such steps at the worst reward, or check the reflex",
+            first.action,
+            first.state,
+            first
+                .reflex
+                .map_or(String::new(), |r| format!(" after the reflex {r:?}")),
+            more + 1
+        ),
+    })
 }
 
 /// The two semantics whose planner state is the problem's state.

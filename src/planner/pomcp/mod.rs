@@ -44,6 +44,7 @@ use tree::Tree;
 
 /// What one POMCP search did.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct PomcpStats {
     /// The action chosen.
     pub action: usize,
@@ -75,7 +76,7 @@ pub struct PomcpStats {
 /// use cardespot::pomdp::{ParticleBelief, Pomdp};
 ///
 /// let tiger = Tiger::default();
-/// let mut planner = Pomcp::new(PomcpConfig { budget: Budget::Trials(5000), ..Default::default() })?;
+/// let mut planner = Pomcp::new(PomcpConfig::default().budget(Budget::Trials(5000)))?;
 /// let belief = ParticleBelief::from_weighted(tiger.initial_belief())?;
 /// let stats = planner.search(&tiger, &belief, 7)?;
 /// assert_eq!(stats.action, Tiger::LISTEN); // at an even belief, listen first
@@ -143,14 +144,17 @@ impl<P: Pomdp> Pomcp<P, ModelPolicy> {
         Self::with_rollout(config, ModelPolicy)
     }
 
-    /// [`new`](Self::new) with the model's type given by a value, so that no type annotation
-    /// is needed: `Pomcp::for_model(&model, config)`.
+    /// [`new`](Self::new) for `model`, checked against it as a search would (its discount,
+    /// its actions, the exploration constant its rewards give): no type annotation is needed,
+    /// `Pomcp::for_model(&model, config)`, and it fails as `Despot::for_model` does.
     ///
     /// # Errors
-    /// As [`new`](Self::new).
-    pub fn for_model(model: &P, config: PomcpConfig) -> Result<Self, crate::ConfigError> {
-        let _ = model;
-        Self::new(config)
+    /// [`Error::InvalidConfig`](crate::Error::InvalidConfig) from [`PomcpConfig::validate`]
+    /// or from the model's check.
+    pub fn for_model(model: &P, config: PomcpConfig) -> Result<Self> {
+        let mut planner = Self::new(config)?;
+        planner.check_model(model)?;
+        Ok(planner)
     }
 }
 

@@ -15,21 +15,13 @@ use crate::rng::keys::POMCP_SIMULATION as SIMULATION;
 use crate::rng::{Stream, stream};
 
 impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
-    /// Searches from `belief` (or the own belief, see [`RootBelief`]) with all randomness
-    /// fixed by `seed`.
+    /// Checks `model` against the configuration and the rollout policy (what
+    /// [`search`](Self::search) checks first): the model's discount and its exploration
+    /// constant c.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] for a discount outside (0, 1], a model without actions or an
-    /// exploration constant the model's rewards make negative or infinite;
-    /// [`Error::BeliefDepleted`] when the own belief has no particle left after
-    /// reinvigoration; model errors and [`Error::NonFiniteReward`].
-    pub fn search(
-        &mut self,
-        model: &P,
-        belief: &ParticleBelief<P::State>,
-        seed: u64,
-    ) -> Result<PomcpStats> {
-        let t0 = Instant::now();
+    /// As [`search`](Self::search)'s [`Error::InvalidConfig`].
+    pub(super) fn check_model(&mut self, model: &P) -> Result<(f64, f64)> {
         let discount = model.discount();
         if !(discount > 0.0 && discount <= 1.0) {
             return Err(Error::InvalidConfig {
@@ -63,6 +55,26 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
                 c
             }
         };
+        Ok((discount, c))
+    }
+
+    /// Searches from `belief` (or the own belief, see [`RootBelief`]) with all randomness
+    /// fixed by `seed`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] for a discount outside (0, 1], a model without actions or an
+    /// exploration constant the model's rewards make negative or infinite;
+    /// [`Error::BeliefDepleted`] when the own belief has no particle left after
+    /// reinvigoration; model errors and [`Error::NonFiniteReward`].
+    pub fn search(
+        &mut self,
+        model: &P,
+        belief: &ParticleBelief<P::State>,
+        seed: u64,
+    ) -> Result<PomcpStats> {
+        let t0 = Instant::now();
+        let (discount, c) = self.check_model(model)?;
+        let n_actions = model.num_actions();
         if !self.root_is_current {
             self.tree.clear();
         }
