@@ -25,12 +25,10 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 const TRIALS: u64 = 50;
 
 fn config(lambda: f64) -> DespotConfig {
-    DespotConfig {
-        lambda,
-        budget: Budget::Trials(TRIALS),
-        epsilon0: 0.0,
-        ..DespotConfig::default()
-    }
+    DespotConfig::default()
+        .lambda(lambda)
+        .budget(Budget::Trials(TRIALS))
+        .epsilon0(0.0)
 }
 
 fn search(c: &mut Criterion) {

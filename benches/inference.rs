@@ -38,12 +38,10 @@ fn many_coins(n: usize) -> usize {
 }
 
 fn opts(seed: u64) -> ImportanceOptions {
-    ImportanceOptions {
-        particles: PARTICLES,
-        seed,
-        record: Record::Nothing,
-        ..ImportanceOptions::default()
-    }
+    ImportanceOptions::default()
+        .particles(PARTICLES)
+        .seed(seed)
+        .record(Record::Nothing)
 }
 
 fn sweep(world: &Grid) -> f64 {
@@ -95,10 +93,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("importance_5000_four_draws", |b| {
         b.iter(|| black_box(importance_with(&four, opts(7)).unwrap().len()));
     });
-    let only_delta = ImportanceOptions {
-        record: Record::Only(vec!["delta".into()]),
-        ..opts(7)
-    };
+    let only_delta = (opts(7)).record(Record::Only(vec!["delta".into()]));
     g.bench_function("importance_5000_see_up_marginal_delta", |b| {
         b.iter(|| {
             let p = importance_with(&seeing, only_delta.clone()).unwrap();

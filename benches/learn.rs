@@ -22,10 +22,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("group_800k_records", |b| b.iter(|| black_box(data.group())));
     let grouped = data.group();
     let model = grid_learner::<Var>(&world, 0.5);
-    let steps = |n| MapConfig {
-        steps: n,
-        ..MapConfig::default()
-    };
+    let steps = |n| MapConfig::default().steps(n);
     g.bench_function("learner_step_grouped", |b| {
         b.iter(|| black_box(fit_map(&model, &grouped, &steps(1)).unwrap()));
     });

@@ -36,12 +36,10 @@ const PARTICLES: usize = 5_000;
 
 /// The bench's options: 5,000 particles, seed 7, nothing recorded but outputs and weights.
 fn options() -> ImportanceOptions {
-    ImportanceOptions {
-        particles: PARTICLES,
-        seed: 7,
-        record: Record::Nothing,
-        ..ImportanceOptions::default()
-    }
+    ImportanceOptions::default()
+        .particles(PARTICLES)
+        .seed(7)
+        .record(Record::Nothing)
 }
 
 /// One query: the weighted distribution of the next cell, with standard errors.

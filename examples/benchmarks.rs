@@ -110,34 +110,22 @@ fn main() -> cardespot::Result<()> {
     if let Some(path) = &args.write_cpp_map {
         let (w, h) = LaserTag::new().floor().size();
         let rows = cardespot::models::tag::LASER_TAG_MAP.join("\n");
-        return std::fs::write(path, format!("mapSize = {h} {w}\n{rows}\n")).map_err(|e| {
-            cardespot::Error::Io {
-                action: "write",
-                path: path.display().to_string(),
-                kind: e.kind(),
-                message: e.to_string(),
-            }
-        });
+        return std::fs::write(path, format!("mapSize = {h} {w}\n{rows}\n"))
+            .map_err(|e| cardespot::Error::io("write", path, e));
     }
     let budget = match args.trials {
         Some(n) => Budget::Trials(n),
         None => Budget::Time(Duration::from_secs_f64(args.time)),
     };
-    let base = DespotConfig {
-        scenarios: args.scenarios,
-        budget,
-        ..DespotConfig::default()
-    };
-    let eval = EvalConfig {
-        episodes: args.runs,
-        seed: args.seed,
-        sim: SimConfig {
-            max_steps: args.max_steps,
-            ..SimConfig::default()
-        },
-        progress: true,
-        histogram_bins: 10,
-    };
+    let base = DespotConfig::default()
+        .scenarios(args.scenarios)
+        .budget(budget);
+    let eval = EvalConfig::default()
+        .episodes(args.runs)
+        .seed(args.seed)
+        .sim(SimConfig::default().max_steps(args.max_steps))
+        .progress(true)
+        .histogram_bins(10);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build()
@@ -145,13 +133,14 @@ fn main() -> cardespot::Result<()> {
             param: "threads",
             reason: e.to_string(),
         })?;
-    let pomcp = |depth: usize| PomcpConfig {
-        budget,
-        depth,
-        exploration: args
-            .c
-            .map_or(Exploration::FromRewardRange, Exploration::Fixed),
-        ..PomcpConfig::default()
+    let pomcp = |depth: usize| {
+        PomcpConfig::default()
+            .budget(budget)
+            .depth(depth)
+            .exploration(
+                args.c
+                    .map_or(Exploration::FromRewardRange, Exploration::Fixed),
+            )
     };
     let mut rows = Vec::new();
     let mut optimum = None;
@@ -172,10 +161,7 @@ fn main() -> cardespot::Result<()> {
                 "tag" => {
                     let tag = Tag::new();
                     if despot {
-                        let cfg = DespotConfig {
-                            lambda: 0.01,
-                            ..base
-                        };
+                        let cfg = base.lambda(0.01);
                         let bounds = tag.bounds()?;
                         run(&pool, &tag, &tag, &eval, &label, || {
                             Despot::new(cfg, bounds.lower.clone(), bounds.upper.clone())
@@ -187,10 +173,7 @@ fn main() -> cardespot::Result<()> {
                 "lasertag" => {
                     let lt = LaserTag::new();
                     if despot {
-                        let cfg = DespotConfig {
-                            lambda: 0.01,
-                            ..base
-                        };
+                        let cfg = base.lambda(0.01);
                         let bounds = lt.bounds()?;
                         run(&pool, &lt, &lt, &eval, &label, || {
                             Despot::new(cfg, bounds.lower.clone(), bounds.upper.clone())
@@ -206,10 +189,7 @@ fn main() -> cardespot::Result<()> {
                         RockSample::new(11, 11)?
                     };
                     if despot {
-                        let cfg = DespotConfig {
-                            lambda: 0.0,
-                            ..base
-                        };
+                        let cfg = base.lambda(0.0);
                         let t = Instant::now();
                         let mdp = Arc::new(solve_mdp(&rs, 1e-6, 100_000)?);
                         eprintln!(
@@ -233,19 +213,9 @@ fn main() -> cardespot::Result<()> {
                     let v = exact::solve(&truth, GRID_HORIZON)?
                         .value(&truth, &truth.initial_belief())?;
                     optimum = Some(v);
-                    let eval = EvalConfig {
-                        sim: SimConfig {
-                            max_steps: GRID_HORIZON,
-                            ..eval.sim
-                        },
-                        ..eval
-                    };
+                    let eval = eval.sim(eval.sim.max_steps(GRID_HORIZON));
                     // The paper's DESPOT settings: depth 15, λ = 0.01, MDP upper bound.
-                    let cfg = DespotConfig {
-                        depth: GRID_HORIZON,
-                        lambda: 0.01,
-                        ..base
-                    };
+                    let cfg = base.depth(GRID_HORIZON).lambda(0.01);
                     let pc = pomcp(GRID_HORIZON);
                     if p == "gw-car" {
                         let model = problem.interventional().tabulate(grid.cells())?;

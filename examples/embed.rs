@@ -214,21 +214,13 @@ fn make_planner(name: &str, budget: Budget) -> Result<Box<dyn Planner<Corridor>>
     Ok(match name {
         "despot" => Box::new(Despot::for_model(
             &Corridor,
-            DespotConfig {
-                budget,
-                depth: 40,
-                ..DespotConfig::default()
-            },
+            DespotConfig::default().budget(budget).depth(40),
             DefaultPolicyLowerBound::new(ModelPolicy),
             ModelUpperBound,
         )?),
         "pomcp" => Box::new(Pomcp::for_model(
             &Corridor,
-            PomcpConfig {
-                budget,
-                depth: 40,
-                ..PomcpConfig::default()
-            },
+            PomcpConfig::default().budget(budget).depth(40),
         )?),
         other => {
             return Err(Error::InvalidConfig {

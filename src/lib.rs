@@ -70,10 +70,10 @@
 //! let world = problem.interventional().tabulate([false])?;  // what acting really does
 //! let car = problem.interventional().tabulate([false])?;    // CAR-DESPOT's model
 //! let planner = || {
-//!     let cfg = DespotConfig { budget: Budget::Trials(50), depth: 10, ..DespotConfig::default() };
+//!     let cfg = DespotConfig::default().budget(Budget::Trials(50)).depth(10);
 //!     Despot::new(cfg, DefaultPolicyLowerBound::new(RandomPolicy), MdpUpperBound::new(&car).unwrap()).unwrap()
 //! };
-//! let cfg = EvalConfig { episodes: 50, sim: SimConfig { max_steps: 10, ..SimConfig::default() }, ..EvalConfig::default() };
+//! let cfg = EvalConfig::default().episodes(50).sim(SimConfig::default().max_steps(10));
 //! let eval = evaluate_in(&world, &car, planner, ExactUpdater::new, &cfg)?;
 //! assert_eq!(eval.terminated, 50); // CAR-DESPOT goes, and gets there
 //! # Ok::<(), cardespot::Error>(())
@@ -133,6 +133,8 @@
 
 extern crate self as cardespot;
 
+#[macro_use]
+mod setters;
 mod cast;
 pub mod causal;
 pub mod dist;
@@ -153,9 +155,11 @@ pub mod value;
 pub mod __private;
 
 pub use cardespot_macros::{Category, SiteValue, model};
-pub use error::{ConfigError, Error, Result};
+pub use error::{Cause, ConfigError, Error, Result};
 /// The `nalgebra` crate of the vector types in the public API (`MultivariateNormal`'s
-/// `SVector`/`SMatrix`): `cardespot::nalgebra::Vector2`, at the version this crate uses.
+/// `SVector`/`SMatrix`): `cardespot::nalgebra::Vector2`, at the version this crate uses
+/// (feature `nalgebra`, on by default).
+#[cfg(feature = "nalgebra")]
 pub use nalgebra;
 /// The `rand` crate this one is built on (at the version its traits need): a user's own
 /// distribution draws with `cardespot::rand::RngExt`.

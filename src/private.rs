@@ -113,7 +113,7 @@ pub fn index(site: &'static SiteInfo, components: &[i128]) -> Result<Index> {
             Err(_) => return Err(bad_index(site, position, c)),
         };
     }
-    Ok(Index::new(&ix[..components.len().min(3)]))
+    Ok(Index::new(&ix[..components.len().min(3)]).unwrap_or(Index::NONE))
 }
 
 #[cold]

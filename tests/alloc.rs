@@ -97,11 +97,9 @@ fn a_despot_search_allocates_nothing_once_its_arenas_have_grown() {
     let tag = Tag::new();
     let bounds = tag.bounds().unwrap();
     let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
-    let cfg = DespotConfig {
-        scenarios: 200,
-        budget: Budget::Trials(100),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default()
+        .scenarios(200)
+        .budget(Budget::Trials(100));
     let mut planner = Despot::new(cfg, bounds.lower, bounds.upper).unwrap();
     // The same searches again build the same trees: the arenas (nodes, particles, the lists of
     // rollout children's bounds, the rollouts' scratch) already have room for them.

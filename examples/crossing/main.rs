@@ -61,13 +61,11 @@ type Planner<M> = Despot<
 >;
 
 fn despot<M: Pomdp>(args: &Args) -> Result<Planner<M>> {
-    let config = DespotConfig {
-        scenarios: args.scenarios,
-        depth: 12,
-        lambda: 0.01,
-        budget: Budget::Trials(args.trials),
-        ..DespotConfig::default()
-    };
+    let config = DespotConfig::default()
+        .scenarios(args.scenarios)
+        .depth(12)
+        .lambda(0.01)
+        .budget(Budget::Trials(args.trials));
     Ok(Despot::new(
         config,
         DefaultPolicyLowerBound::new(ModelPolicy),
@@ -137,17 +135,12 @@ fn main() -> Result<()> {
         args.particles,
         args.runs
     );
-    let cfg = EvalConfig {
-        episodes: args.runs,
-        seed: args.seed,
-        sim: SimConfig {
-            max_steps: STEPS,
-            record_states: true,
-            ..SimConfig::default()
-        },
-        progress: true,
-        histogram_bins: 10,
-    };
+    let cfg = EvalConfig::default()
+        .episodes(args.runs)
+        .seed(args.seed)
+        .sim(SimConfig::default().max_steps(STEPS).record_states(true))
+        .progress(true)
+        .histogram_bins(10);
     let t0 = Instant::now();
     // Each planner built once (its errors returned here), copied into the episodes.
     let despot_car = despot(&args)?;

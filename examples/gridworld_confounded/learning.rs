@@ -137,15 +137,10 @@ fn learn(world: &Grid, args: &Args, hide_u: bool) -> Result<(Fit, f64, f64)> {
     let t_gen = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let grouped = data.group();
-    let cfg = MapConfig {
-        adam: AdamConfig {
-            lr: args.lr,
-            ..AdamConfig::default()
-        },
-        steps: args.steps,
-        progress: true,
-        ..MapConfig::default()
-    };
+    let cfg = MapConfig::default()
+        .adam(AdamConfig::default().lr(args.lr))
+        .steps(args.steps)
+        .progress(true);
     let fit = fit_map(&grid_learner::<Var>(world, args.uc_share), &grouped, &cfg)?;
     let t_fit = t1.elapsed().as_secs_f64();
     println!(

@@ -37,14 +37,12 @@ fn despot_config(args: &Args) -> Result<DespotConfig> {
         Some(n) => Budget::Trials(n),
         None => Budget::Time(std::time::Duration::from_millis(args.time_ms)),
     };
-    let config = DespotConfig {
-        scenarios: 500,
-        depth: HORIZON,
-        xi: 0.95,
-        lambda: 0.01,
-        budget,
-        ..DespotConfig::default()
-    };
+    let config = DespotConfig::default()
+        .scenarios(500)
+        .depth(HORIZON)
+        .xi(0.95)
+        .lambda(0.01)
+        .budget(budget);
     config.validate()?;
     Ok(config)
 }
@@ -95,11 +93,7 @@ where
     let seeds: Vec<u64> = (0..args.runs as u64)
         .map(|i| derive_seed(args.seed, 9, i))
         .collect();
-    let sim = SimConfig {
-        max_steps: HORIZON,
-        record_states: true,
-        ..SimConfig::default()
-    };
+    let sim = SimConfig::default().max_steps(HORIZON).record_states(true);
     let episodes = evaluate_seeds(
         world,
         model,

@@ -43,12 +43,10 @@ pub(crate) fn run(world: &Grid, s: Pos, args: &Args) -> Result<()> {
         args.particles, args.seed
     );
     for intervene in [true, false] {
-        let opts = ImportanceOptions {
-            particles: args.particles,
-            seed: args.seed,
-            record: Record::Only(vec!["delta".into()]),
-            ..ImportanceOptions::default()
-        };
+        let opts = ImportanceOptions::default()
+            .particles(args.particles)
+            .seed(args.seed)
+            .record(Record::Only(vec!["delta".into()]));
         let t0 = Instant::now();
         let step = grid_step(world, s);
         let p = if intervene {

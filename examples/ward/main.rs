@@ -52,13 +52,11 @@ const HORIZON: usize = model::WATCH as usize;
 
 /// K = 500, a depth past the handover, λ = 0.01, a fixed number of trials.
 fn config(trials: u64) -> DespotConfig {
-    DespotConfig {
-        scenarios: 500,
-        depth: HORIZON + 1,
-        lambda: 0.01,
-        budget: Budget::Trials(trials),
-        ..DespotConfig::default()
-    }
+    DespotConfig::default()
+        .scenarios(500)
+        .depth(HORIZON + 1)
+        .lambda(0.01)
+        .budget(Budget::Trials(trials))
 }
 
 /// AR-DESPOT for a tabulated model: random rollouts, the MDP's values above.
@@ -199,19 +197,18 @@ fn main() -> Result<()> {
     );
 
     // Planners.
-    let cfg = EvalConfig {
-        episodes: args.runs,
-        seed: args.seed,
-        sim: SimConfig {
-            max_steps: HORIZON,
-            planner_seeds: PlannerSeeds::PerHistory {
-                seed: args.policy_seed,
-            },
-            ..SimConfig::default()
-        },
-        progress: true,
-        histogram_bins: 10,
-    };
+    let cfg = EvalConfig::default()
+        .episodes(args.runs)
+        .seed(args.seed)
+        .sim(
+            SimConfig::default()
+                .max_steps(HORIZON)
+                .planner_seeds(PlannerSeeds::PerHistory {
+                    seed: args.policy_seed,
+                }),
+        )
+        .progress(true)
+        .histogram_bins(10);
     println!(
         "\nAR-DESPOT, K = 500, depth {} (the watch and its handover), λ = 0.01, {} trials per step, seeded by the \
          history; {} episodes each in the true ward (the same world randomness for every \

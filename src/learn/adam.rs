@@ -4,6 +4,7 @@ use crate::error::{ConfigError, Result};
 
 /// Adam's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct AdamConfig {
     /// Learning rate.
     pub lr: f64,
@@ -15,13 +16,20 @@ pub struct AdamConfig {
     pub eps: f64,
 }
 
+setters!(AdamConfig {
+    lr: f64,
+    beta1: f64,
+    beta2: f64,
+    eps: f64
+});
+
 impl AdamConfig {
     /// Checks every setting.
     ///
     /// ```
     /// use cardespot::learn::AdamConfig;
     /// assert!(AdamConfig::default().validate().is_ok());
-    /// let err = AdamConfig { beta1: 2.0, ..AdamConfig::default() }.validate().unwrap_err();
+    /// let err = AdamConfig::default().beta1(2.0).validate().unwrap_err();
     /// assert!(err.to_string().contains("beta1"));
     /// ```
     ///
@@ -92,7 +100,7 @@ impl Adam {
     /// // Minimise (x − 3)².
     /// let mut x = vec![0.0];
     /// let mut adam = Adam::new();
-    /// let cfg = AdamConfig { lr: 0.1, ..AdamConfig::default() };
+    /// let cfg = AdamConfig::default().lr(0.1);
     /// for _ in 0..2000 {
     ///     let g = vec![2.0 * (x[0] - 3.0)];
     ///     adam.step(&cfg, &mut x, &g);

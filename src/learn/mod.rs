@@ -22,7 +22,7 @@
 //! for i in 0..10 {
 //!     data.push_values([i < 7])?;
 //! }
-//! let fit = fit_map(&coin::<Var>(), &data.group(), &MapConfig { steps: 3000, ..MapConfig::default() })?;
+//! let fit = fit_map(&coin::<Var>(), &data.group(), &MapConfig::default().steps(3000))?;
 //! // MAP of Beta(2,2) with 7 heads of 10: (7 + 1) / (10 + 2).
 //! let p = fit.params.get("p").unwrap()[0];
 //! assert!((p - 8.0 / 12.0).abs() < 1e-3, "{p}");

@@ -113,12 +113,13 @@ pub const DEFAULT_MEMORY_LIMIT: usize = 1 << 30;
 /// ```
 /// use cardespot::planner::{Budget, DespotConfig};
 ///
-/// let cfg = DespotConfig { scenarios: 0, ..DespotConfig::default() };
+/// let cfg = DespotConfig::default().scenarios(0);
 /// let err = cfg.validate().unwrap_err();
 /// assert!(err.to_string().contains("scenarios"));
-/// assert!(DespotConfig { budget: Budget::Trials(100), ..DespotConfig::default() }.validate().is_ok());
+/// assert!(DespotConfig::default().budget(Budget::Trials(100)).validate().is_ok());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct DespotConfig {
     /// K, the number of sampled scenarios (default 500).
     pub scenarios: usize,
@@ -146,6 +147,8 @@ pub struct DespotConfig {
     /// [`CrossedBounds::Raise`]).
     pub crossed_bounds: CrossedBounds,
 }
+
+setters!(DespotConfig { scenarios: usize, depth: usize, lambda: f64, xi: f64, budget: Budget, max_trials: Option<u64>, epsilon0: f64, memory_limit: usize, crossed_bounds: CrossedBounds });
 
 impl Default for DespotConfig {
     fn default() -> Self {

@@ -9,6 +9,7 @@ use crate::pomdp::model::Pomdp;
 
 /// What a planner reports with its action.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct PlanInfo {
     /// The chosen action.
     pub action: usize,
@@ -21,6 +22,33 @@ pub struct PlanInfo {
     /// planner that does not).
     pub model_steps: u64,
 }
+
+impl PlanInfo {
+    /// The report of a plan that chose `action`, with no trials, time or model steps counted;
+    /// set those with the setters: `PlanInfo::new(a).trials(n).elapsed(t)`. (The struct may
+    /// gain fields, so a planner outside this crate builds it this way.)
+    ///
+    /// ```
+    /// use cardespot::pomdp::PlanInfo;
+    /// use std::time::Duration;
+    /// let info = PlanInfo::new(2).trials(50).elapsed(Duration::from_millis(3));
+    /// assert_eq!((info.action, info.trials, info.model_steps), (2, 50, 0));
+    /// ```
+    pub fn new(action: usize) -> PlanInfo {
+        PlanInfo {
+            action,
+            trials: 0,
+            elapsed: Duration::ZERO,
+            model_steps: 0,
+        }
+    }
+}
+
+setters!(PlanInfo {
+    trials: u64,
+    elapsed: Duration,
+    model_steps: u64
+});
 
 /// An online planner: chooses an action for a belief, and hears what happened.
 ///
@@ -60,7 +88,7 @@ pub struct PlanInfo {
 /// use cardespot::rng::stream;
 ///
 /// let tiger = Tiger::default();
-/// let mut planner = Pomcp::new(PomcpConfig { budget: Budget::Trials(2000), ..Default::default() })?;
+/// let mut planner = Pomcp::new(PomcpConfig::default().budget(Budget::Trials(2000)))?;
 /// let mut belief = ParticleBelief::from_weighted(tiger.initial_belief())?;
 /// let mut world = tiger.initial_state(&mut stream(3, 0, 0))?;
 /// let mut filter = ExactUpdater::new();

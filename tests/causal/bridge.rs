@@ -275,11 +275,9 @@ fn car_despot_executes_a_near_optimal_policy_and_oar_does_not() {
         .unwrap()
         .value(&truth, &truth.initial_belief())
         .unwrap();
-    let config = DespotConfig {
-        depth: 15,
-        budget: Budget::Trials(200),
-        ..DespotConfig::default()
-    };
+    let config = DespotConfig::default()
+        .depth(15)
+        .budget(Budget::Trials(200));
     let (v_car, policy) = value_in(&truth, &truth, config);
     assert!(
         (v_star - v_car) / v_star < 0.01,
@@ -361,11 +359,9 @@ fn a_legality_rule_reaches_every_semantics_and_the_planners() {
     assert!(car.legal(&east, left), "legal away from the wall");
 
     let mut despot = Despot::new(
-        DespotConfig {
-            budget: Budget::Trials(200),
-            depth: 15,
-            ..DespotConfig::default()
-        },
+        DespotConfig::default()
+            .budget(Budget::Trials(200))
+            .depth(15),
         DefaultPolicyLowerBound::new(RandomPolicy),
         MdpUpperBound::new(&car).unwrap(),
     )

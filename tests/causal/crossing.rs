@@ -117,12 +117,10 @@ fn particle_filter_posterior_agrees_with_rejection() {
 
 fn despot<M: Pomdp>()
 -> Despot<M, DefaultPolicyLowerBound<ModelPolicy, M::State, M::Obs>, ModelUpperBound> {
-    let config = DespotConfig {
-        scenarios: 100,
-        depth: 12,
-        budget: Budget::Trials(40),
-        ..DespotConfig::default()
-    };
+    let config = DespotConfig::default()
+        .scenarios(100)
+        .depth(12)
+        .budget(Budget::Trials(40));
     Despot::new(
         config,
         DefaultPolicyLowerBound::new(ModelPolicy),
@@ -141,16 +139,10 @@ fn car_beats_oar_on_the_same_episodes() {
     let world = p.interventional().sampled().unwrap();
     let car = p.interventional().sampled().unwrap();
     let oar = p.observational().sampled().unwrap();
-    let cfg = EvalConfig {
-        episodes: 200,
-        seed: 5,
-        sim: SimConfig {
-            max_steps: 20,
-            record_states: true,
-            ..SimConfig::default()
-        },
-        ..EvalConfig::default()
-    };
+    let cfg = EvalConfig::default()
+        .episodes(200)
+        .seed(5)
+        .sim(SimConfig::default().max_steps(20).record_states(true));
     let e_car = evaluate_in(&world, &car, despot, || ParticleFilter::new(300), &cfg).unwrap();
     let e_oar = evaluate_in(&world, &oar, despot, || ParticleFilter::new(300), &cfg).unwrap();
     let d = e_car.paired_difference(&e_oar).unwrap();

@@ -232,12 +232,7 @@ impl<P: Pomdp> cardespot::pomdp::Planner<P> for Always0 {
         _b: &cardespot::pomdp::ParticleBelief<P::State>,
         _seed: u64,
     ) -> cardespot::Result<cardespot::pomdp::PlanInfo> {
-        Ok(cardespot::pomdp::PlanInfo {
-            action: 0,
-            trials: 0,
-            model_steps: 0,
-            elapsed: std::time::Duration::ZERO,
-        })
+        Ok(cardespot::pomdp::PlanInfo::new(0))
     }
 }
 
@@ -257,14 +252,9 @@ fn a_sampled_counterfactual_planner_starts_from_a_sample_of_reflexes() {
         .reward_range(0.0, 1.0);
     let world = p.counterfactual().tabulate([false]).unwrap();
     let smp = p.counterfactual().sampled().unwrap();
-    let cfg = EvalConfig {
-        episodes: 2_000,
-        sim: SimConfig {
-            max_steps: 3,
-            ..SimConfig::default()
-        },
-        ..EvalConfig::default()
-    };
+    let cfg = EvalConfig::default()
+        .episodes(2_000)
+        .sim(SimConfig::default().max_steps(3));
     let e = evaluate_in(&world, &smp, || Always0, || ParticleFilter::new(100), &cfg).unwrap();
     let at_start = e
         .episodes

@@ -168,12 +168,10 @@ fn exact_oracles_agree_and_order_the_semantics() {
 }
 
 fn despot<M: FinitePomdp>(m: &M) -> impl cardespot::pomdp::Planner<M> {
-    let config = DespotConfig {
-        scenarios: 200,
-        depth: H + 1,
-        budget: Budget::Trials(50),
-        ..DespotConfig::default()
-    };
+    let config = DespotConfig::default()
+        .scenarios(200)
+        .depth(H + 1)
+        .budget(Budget::Trials(50));
     Despot::new(
         config,
         DefaultPolicyLowerBound::new(RandomPolicy),
@@ -190,16 +188,11 @@ fn planners_monte_carlo_means_match_their_exact_values() {
     let p = ward_problem(&w);
     let car = p.interventional().tabulate(Ward::states()).unwrap();
     let oar = p.observational().tabulate(Ward::states()).unwrap();
-    let cfg = EvalConfig {
-        episodes: 600,
-        seed: 11,
-        sim: SimConfig {
-            max_steps: H,
-            planner_seeds: PlannerSeeds::PerHistory { seed: 3 },
-            ..SimConfig::default()
-        },
-        ..EvalConfig::default()
-    };
+    let cfg = EvalConfig::default().episodes(600).seed(11).sim(
+        SimConfig::default()
+            .max_steps(H)
+            .planner_seeds(PlannerSeeds::PerHistory { seed: 3 }),
+    );
     let mc_car = evaluate_in(&car, &car, || despot(&car), ExactUpdater::new, &cfg).unwrap();
     let mc_oar = evaluate_in(&car, &oar, || despot(&oar), ExactUpdater::new, &cfg).unwrap();
     let ex_car = exact::planner_value(&car, &car, &mut despot(&car), H, 3, 100_000).unwrap();

@@ -262,10 +262,7 @@ fn bounds_that_do_not_fit_the_model_are_refused_before_the_search() {
     use cardespot::pomdp::ParticleBelief;
     let small = RockSample::new(4, 4).unwrap();
     let large = RockSample::new(5, 5).unwrap();
-    let cfg = DespotConfig {
-        budget: Budget::Trials(5),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default().budget(Budget::Trials(5));
     let is_config =
         |e: &Error, param: &str| matches!(e, Error::InvalidConfig { param: p, .. } if *p == param);
     // An MDP bound solved at another discount: refused when the planner is built for the
@@ -299,10 +296,7 @@ fn bounds_that_do_not_fit_the_model_are_refused_before_the_search() {
     let e = Despot::for_model(&small, cfg, lb, MdpUpperBound::new(&small).unwrap()).unwrap_err();
     assert!(is_config(&e, "ModeMdpPolicy"), "{e}");
     let mut pomcp = Pomcp::with_rollout(
-        PomcpConfig {
-            budget: Budget::Trials(5),
-            ..PomcpConfig::default()
-        },
+        PomcpConfig::default().budget(Budget::Trials(5)),
         ModeMdpPolicy::new(solution),
     )
     .unwrap();
@@ -328,11 +322,9 @@ fn tag_mode_mdp_default_value_at_the_start_follows_the_cpp_tie_rule() {
     use cardespot::pomdp::ParticleBelief;
     let tag = Tag::new();
     let bounds = tag.bounds().unwrap();
-    let cfg = DespotConfig {
-        lambda: 0.01,
-        budget: Budget::Trials(1),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default()
+        .lambda(0.01)
+        .budget(Budget::Trials(1));
     let mut despot = Despot::new(cfg, bounds.lower.clone(), bounds.upper.clone()).unwrap();
     let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
     let values: Vec<f64> = (0..20)

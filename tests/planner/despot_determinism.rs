@@ -6,11 +6,9 @@ use cardespot::models::tag::{Tag, TagLowerBound, TagShortestPathBound, TagState}
 use cardespot::planner::{Budget, Despot, DespotConfig, MdpUpperBound, SearchStats};
 use cardespot::pomdp::{EvalConfig, ExactUpdater, ParticleBelief, Pomdp, SimConfig, evaluate};
 
-fn strip(s: SearchStats) -> SearchStats {
-    SearchStats {
-        elapsed: Default::default(),
-        ..s
-    }
+fn strip(mut s: SearchStats) -> SearchStats {
+    s.elapsed = Default::default();
+    s
 }
 
 type TagPlanner = Despot<Tag, TagLowerBound, TagShortestPathBound>;
@@ -18,11 +16,9 @@ type TagPlanner = Despot<Tag, TagLowerBound, TagShortestPathBound>;
 /// Tag, its initial belief, and a fresh planner of 100 scenarios and 20 trials with its bounds.
 fn tag_search() -> (Tag, ParticleBelief<TagState>, impl Fn() -> TagPlanner) {
     let tag = Tag::new();
-    let cfg = DespotConfig {
-        scenarios: 100,
-        budget: Budget::Trials(20),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default()
+        .scenarios(100)
+        .budget(Budget::Trials(20));
     let b = tag.bounds().unwrap();
     let belief = ParticleBelief::from_weighted(tag.initial_belief()).unwrap();
     let planner = move || Despot::new(cfg, b.lower.clone(), b.upper.clone()).unwrap();
@@ -70,23 +66,17 @@ fn a_clone_searches_as_the_planner_it_was_cloned_from() {
 #[test]
 fn evaluation_is_thread_count_independent() {
     let rs = RockSample::new(4, 4).unwrap();
-    let cfg = DespotConfig {
-        scenarios: 50,
-        lambda: 0.0,
-        budget: Budget::Trials(15),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default()
+        .scenarios(50)
+        .lambda(0.0)
+        .budget(Budget::Trials(15));
     let upper = MdpUpperBound::new(&rs).unwrap();
-    let eval = EvalConfig {
-        episodes: 6,
-        seed: 3,
-        sim: SimConfig {
-            max_steps: 25,
-            ..SimConfig::default()
-        },
-        progress: false,
-        histogram_bins: 5,
-    };
+    let eval = EvalConfig::default()
+        .episodes(6)
+        .seed(3)
+        .sim(SimConfig::default().max_steps(25))
+        .progress(false)
+        .histogram_bins(5);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -156,17 +146,12 @@ impl cardespot::progress::Progress for Counter {
 fn an_evaluation_reports_every_episode_to_its_observer() {
     use std::sync::atomic::Ordering;
     let rs = RockSample::new(4, 4).unwrap();
-    let cfg = DespotConfig {
-        scenarios: 20,
-        lambda: 0.0,
-        budget: Budget::Trials(5),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default()
+        .scenarios(20)
+        .lambda(0.0)
+        .budget(Budget::Trials(5));
     let upper = MdpUpperBound::new(&rs).unwrap();
-    let sim = SimConfig {
-        max_steps: 10,
-        ..SimConfig::default()
-    };
+    let sim = SimConfig::default().max_steps(10);
     let seeds = [1, 2, 3, 4, 5];
     let counter = Counter::default();
     let pool = rayon::ThreadPoolBuilder::new()

@@ -29,8 +29,8 @@ fn config_error(cfg: DespotConfig) -> String {
 #[test]
 fn invalid_configs_name_the_parameter() {
     let d = DespotConfig::default();
-    assert!(config_error(DespotConfig { scenarios: 0, ..d }).contains("`scenarios`"));
-    assert!(config_error(DespotConfig { depth: 0, ..d }).contains("`depth`"));
+    assert!(config_error(d.scenarios(0)).contains("`scenarios`"));
+    assert!(config_error(d.depth(0)).contains("`depth`"));
     // γ belongs to the model: a search refuses a model whose discount is out of range.
     for g in [0.0, 1.0, -0.5, 1.5, f64::NAN] {
         let tiger = Tiger {
@@ -39,10 +39,7 @@ fn invalid_configs_name_the_parameter() {
         };
         let belief = ParticleBelief::from_weighted(tiger.initial_belief()).unwrap();
         let mut p = Despot::new(
-            DespotConfig {
-                budget: Budget::Trials(1),
-                ..d
-            },
+            d.budget(Budget::Trials(1)),
             TrivialLowerBound,
             TrivialUpperBound,
         )
@@ -56,36 +53,12 @@ fn invalid_configs_name_the_parameter() {
             "{m}"
         );
     }
-    assert!(config_error(DespotConfig { lambda: -1.0, ..d }).contains("`lambda`"));
-    assert!(config_error(DespotConfig { xi: 1.5, ..d }).contains("`xi`"));
-    assert!(
-        config_error(DespotConfig {
-            budget: Budget::Trials(0),
-            ..d
-        })
-        .contains("`budget`")
-    );
-    assert!(
-        config_error(DespotConfig {
-            budget: Budget::Time(Duration::ZERO),
-            ..d
-        })
-        .contains("`budget`")
-    );
-    assert!(
-        config_error(DespotConfig {
-            max_trials: Some(0),
-            ..d
-        })
-        .contains("`max_trials`")
-    );
-    assert!(
-        config_error(DespotConfig {
-            epsilon0: f64::NAN,
-            ..d
-        })
-        .contains("`epsilon0`")
-    );
+    assert!(config_error(d.lambda(-1.0)).contains("`lambda`"));
+    assert!(config_error(d.xi(1.5)).contains("`xi`"));
+    assert!(config_error(d.budget(Budget::Trials(0))).contains("`budget`"));
+    assert!(config_error(d.budget(Budget::Time(Duration::ZERO))).contains("`budget`"));
+    assert!(config_error(d.max_trials(Some(0))).contains("`max_trials`"));
+    assert!(config_error(d.epsilon0(f64::NAN)).contains("`epsilon0`"));
 }
 
 /// Tiger whose listening reward is NaN.
@@ -128,11 +101,9 @@ impl Pomdp for NanTiger {
 
 #[test]
 fn nan_reward_is_an_error() {
-    let cfg = DespotConfig {
-        scenarios: 10,
-        budget: Budget::Trials(5),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default()
+        .scenarios(10)
+        .budget(Budget::Trials(5));
     let belief = ParticleBelief::from_weighted(NanTiger.initial_belief()).unwrap();
     // From the expansion …
     let mut p = Despot::new(cfg, TrivialLowerBound, TrivialUpperBound).unwrap();

@@ -185,13 +185,7 @@ proptest! {
         seed in any::<u64>(),
     ) {
         let _ = m.no;
-        let cfg = DespotConfig {
-            scenarios: k,
-            depth,
-            lambda,
-            budget: Budget::Trials(trials),
-            ..DespotConfig::default()
-        };
+        let cfg = DespotConfig::default().scenarios(k).depth(depth).lambda(lambda).budget(Budget::Trials(trials));
         let belief = ParticleBelief::from_weighted(m.initial_belief()).unwrap();
         let mut a = Despot::new(
             cfg,

@@ -25,13 +25,11 @@ fn planner(
 ) -> Despot<Tiger, DefaultPolicyLowerBound<RandomPolicy, TigerState, bool>, MdpUpperBound> {
     let tiger = Tiger::default();
     assert_eq!(tiger.discount, GAMMA);
-    let cfg = DespotConfig {
-        scenarios: 500,
-        depth: 90,
-        lambda: 0.0,
-        budget: Budget::Trials(trials),
-        ..DespotConfig::default()
-    };
+    let cfg = DespotConfig::default()
+        .scenarios(500)
+        .depth(90)
+        .lambda(0.0)
+        .budget(Budget::Trials(trials));
     Despot::new(
         cfg,
         DefaultPolicyLowerBound::new(RandomPolicy),

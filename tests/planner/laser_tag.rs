@@ -174,20 +174,15 @@ fn despot_with_the_cpp_defaults_beats_an_uninformed_search() {
     // gap of 6.8 standard errors.
     let m = LaserTag::new();
     let b = m.bounds().unwrap();
-    let cfg = |trials: u64| DespotConfig {
-        lambda: 0.01,
-        budget: Budget::Trials(trials),
-        ..DespotConfig::default()
+    let cfg = |trials: u64| {
+        DespotConfig::default()
+            .lambda(0.01)
+            .budget(Budget::Trials(trials))
     };
-    let eval = EvalConfig {
-        episodes: 12,
-        seed: 5,
-        sim: SimConfig {
-            max_steps: 90,
-            ..SimConfig::default()
-        },
-        ..EvalConfig::default()
-    };
+    let eval = EvalConfig::default()
+        .episodes(12)
+        .seed(5)
+        .sim(SimConfig::default().max_steps(90));
     let planned = evaluate_in(
         &m,
         &m,

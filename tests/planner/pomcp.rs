@@ -26,11 +26,9 @@ use cardespot::{Error, Result};
 const C: f64 = 110.0;
 
 fn config(sims: u64) -> PomcpConfig {
-    PomcpConfig {
-        budget: Budget::Trials(sims),
-        exploration: Exploration::Fixed(C),
-        ..PomcpConfig::default()
-    }
+    PomcpConfig::default()
+        .budget(Budget::Trials(sims))
+        .exploration(Exploration::Fixed(C))
 }
 
 fn tiger_belief(n: i32) -> ParticleBelief<TigerState> {
@@ -127,11 +125,7 @@ fn same_seed_same_search_and_evaluations_do_not_depend_on_threads() {
                 &tiger,
                 || Pomcp::new(config(500)).unwrap(),
                 ExactUpdater::new,
-                &EvalConfig {
-                    episodes: 24,
-                    seed: 3,
-                    ..EvalConfig::default()
-                },
+                &EvalConfig::default().episodes(24).seed(3),
             )
             .unwrap()
         })
@@ -160,11 +154,7 @@ fn the_subtree_under_the_step_taken_is_reused() {
     assert_eq!(second.root_visits, kept + 5000);
 
     // Without reuse, or when the driver skips `observe`, every search starts afresh.
-    let mut fresh = Pomcp::new(PomcpConfig {
-        reuse_tree: false,
-        ..config(5000)
-    })
-    .unwrap();
+    let mut fresh = Pomcp::new((config(5000)).reuse_tree(false)).unwrap();
     fresh.search(&tiger, &tiger_belief(0), 1).unwrap();
     fresh.observe(Tiger::LISTEN, &true);
     assert_eq!(
@@ -221,12 +211,11 @@ fn share_left(states: &[TigerState], p: f64) -> (f64, bool) {
 #[test]
 fn the_own_belief_is_the_posterior_after_reinvigoration() {
     let tiger = Tiger::default();
-    let own = |sims| PomcpConfig {
-        belief: RootBelief::Own {
+    let own = |sims| {
+        (config(sims)).belief(RootBelief::Own {
             particles: 4000,
             tries_per_particle: 16,
-        },
-        ..config(sims)
+        })
     };
     // After hearing "left" once, P(left) = 0.85.
     let posterior = ACC;
@@ -270,13 +259,10 @@ fn an_own_belief_that_cannot_explain_the_observation_is_depleted() {
         accuracy: 1.0,
         ..Tiger::default()
     };
-    let mut planner = Pomcp::new(PomcpConfig {
-        belief: RootBelief::Own {
-            particles: 100,
-            tries_per_particle: 4,
-        },
-        ..config(200)
-    })
+    let mut planner = Pomcp::new((config(200)).belief(RootBelief::Own {
+        particles: 100,
+        tries_per_particle: 4,
+    }))
     .unwrap();
     let left = ParticleBelief::from_weighted(vec![(TigerState::Left, 1.0)]).unwrap();
     planner.search(&deaf, &left, 1).unwrap();
@@ -292,13 +278,10 @@ fn an_own_belief_that_cannot_explain_the_observation_is_depleted() {
     let model = LeftForSure(deaf);
     let mut depleted = 0;
     for seed in 0..20 {
-        let mut p = Pomcp::new(PomcpConfig {
-            belief: RootBelief::Own {
-                particles: 100,
-                tries_per_particle: 4,
-            },
-            ..config(200)
-        })
+        let mut p = Pomcp::new((config(200)).belief(RootBelief::Own {
+            particles: 100,
+            tries_per_particle: 4,
+        }))
         .unwrap();
         let r = run_episode(
             &world,
@@ -378,10 +361,7 @@ impl<P: Pomdp> BeliefUpdater<P> for KeepPrior {
 #[test]
 fn the_exact_value_of_pomcp_is_what_its_episodes_estimate() {
     let tiger = Tiger::default();
-    let cfg = PomcpConfig {
-        reuse_tree: false,
-        ..config(2000)
-    };
+    let cfg = (config(2000)).reuse_tree(false);
     let horizon = 6;
     let mut planner = Pomcp::new(cfg).unwrap();
     let exact_value = planner_value(&tiger, &tiger, &mut planner, horizon, 17, 100_000).unwrap();
@@ -396,16 +376,11 @@ fn the_exact_value_of_pomcp_is_what_its_episodes_estimate() {
         &tiger,
         || Pomcp::new(cfg).unwrap(),
         ExactUpdater::new,
-        &EvalConfig {
-            episodes: 1500,
-            seed: 8,
-            sim: SimConfig {
-                max_steps: horizon,
-                planner_seeds: PlannerSeeds::PerHistory { seed: 17 },
-                ..SimConfig::default()
-            },
-            ..EvalConfig::default()
-        },
+        &EvalConfig::default().episodes(1500).seed(8).sim(
+            SimConfig::default()
+                .max_steps(horizon)
+                .planner_seeds(PlannerSeeds::PerHistory { seed: 17 }),
+        ),
     )
     .unwrap();
     eprintln!(
@@ -463,10 +438,7 @@ fn planners_never_search_an_illegal_action() {
             .all(|&(a, n, _)| a != Tiger::OPEN_RIGHT || n == 0)
     );
     let mut despot = Despot::new(
-        DespotConfig {
-            budget: Budget::Trials(300),
-            ..DespotConfig::default()
-        },
+        DespotConfig::default().budget(Budget::Trials(300)),
         DefaultPolicyLowerBound::new(RandomPolicy),
         TrivialUpperBound,
     )
@@ -482,25 +454,15 @@ fn planners_never_search_an_illegal_action() {
 
 #[test]
 fn bad_settings_are_named() {
-    let e = Pomcp::<Tiger>::new(PomcpConfig {
-        exploration: Exploration::Fixed(f64::NAN),
-        ..PomcpConfig::default()
-    })
-    .unwrap_err();
+    let e = Pomcp::<Tiger>::new(PomcpConfig::default().exploration(Exploration::Fixed(f64::NAN)))
+        .unwrap_err();
     assert!(e.to_string().contains("exploration"), "{e}");
-    let e = Pomcp::<Tiger>::new(PomcpConfig {
-        budget: Budget::Trials(0),
-        ..PomcpConfig::default()
-    })
-    .unwrap_err();
+    let e = Pomcp::<Tiger>::new(PomcpConfig::default().budget(Budget::Trials(0))).unwrap_err();
     assert!(e.to_string().contains("budget"), "{e}");
-    let e = Pomcp::<Tiger>::new(PomcpConfig {
-        belief: RootBelief::Own {
-            particles: 0,
-            tries_per_particle: 1,
-        },
-        ..PomcpConfig::default()
-    })
+    let e = Pomcp::<Tiger>::new(PomcpConfig::default().belief(RootBelief::Own {
+        particles: 0,
+        tries_per_particle: 1,
+    }))
     .unwrap_err();
     assert!(e.to_string().contains("belief"), "{e}");
     // A model whose reward range makes c negative.
@@ -527,11 +489,7 @@ fn bad_settings_are_named() {
             self.0.best_worst_action()
         }
     }
-    let mut p = Pomcp::new(PomcpConfig {
-        budget: Budget::Trials(10),
-        ..PomcpConfig::default()
-    })
-    .unwrap();
+    let mut p = Pomcp::new(PomcpConfig::default().budget(Budget::Trials(10))).unwrap();
     let m = Backwards(Tiger::default());
     let b = ParticleBelief::from_weighted(m.initial_belief()).unwrap();
     let e = p.search(&m, &b, 0).unwrap_err();

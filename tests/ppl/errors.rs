@@ -163,10 +163,8 @@ fn a_duplicate_address_at_run_time_is_an_error() {
 fn a_conditioned_address_visited_twice_is_an_error_without_recording() {
     // Recording nothing, no trace sees the repeat; the condition does, where it would
     // otherwise weigh the evidence twice. Lenient or strict, by enumeration or by sampling.
-    let none = cardespot::infer::EnumerateOptions {
-        record: cardespot::infer::Record::Nothing,
-        ..Default::default()
-    };
+    let none =
+        cardespot::infer::EnumerateOptions::default().record(cardespot::infer::Record::Nothing);
     for lenient in [false, true] {
         let c = repeated(2).condition(values! { "x[0]" => 1usize });
         let c = if lenient { c.lenient() } else { c };
@@ -175,12 +173,10 @@ fn a_conditioned_address_visited_twice_is_an_error_without_recording() {
             matches!(&e, Error::DuplicateAddress { site } if site == "x[0]"),
             "{e}"
         );
-        let opts = cardespot::infer::ImportanceOptions {
-            particles: 10,
-            seed: 1,
-            record: cardespot::infer::Record::Nothing,
-            ..Default::default()
-        };
+        let opts = cardespot::infer::ImportanceOptions::default()
+            .particles(10)
+            .seed(1)
+            .record(cardespot::infer::Record::Nothing);
         let e = cardespot::infer::importance_with(&c, opts).unwrap_err();
         assert!(matches!(e, Error::DuplicateAddress { .. }), "{e}");
     }

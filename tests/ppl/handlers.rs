@@ -363,11 +363,9 @@ fn a_user_effect_composes_with_the_built_in_ones() {
     // Importance sampling agrees on P(U = 1 | tempered evidence), through a trace of `u`.
     let est = cardespot::infer::importance_with(
         &m,
-        cardespot::infer::ImportanceOptions {
-            particles: 20_000,
-            seed: 5,
-            ..Default::default()
-        },
+        cardespot::infer::ImportanceOptions::default()
+            .particles(20_000)
+            .seed(5),
     )
     .unwrap();
     let p_u = est.marginal("u").unwrap().prob("true");

@@ -28,6 +28,7 @@ use tree::Tree;
 
 /// What one search did.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct SearchStats {
     /// The action chosen.
     pub action: usize,
@@ -86,7 +87,7 @@ pub struct SearchStats {
 /// use cardespot::pomdp::{ParticleBelief, Pomdp};
 ///
 /// let tiger = Tiger::default();
-/// let cfg = DespotConfig { budget: Budget::Trials(200), ..DespotConfig::default() };
+/// let cfg = DespotConfig::default().budget(Budget::Trials(200));
 /// let mut planner = Despot::new(
 ///     cfg,
 ///     DefaultPolicyLowerBound::new(RandomPolicy),
@@ -282,7 +283,7 @@ impl<P: FinitePomdp> DefaultBoundsDespot<P> {
     /// use cardespot::pomdp::{ParticleBelief, Pomdp};
     ///
     /// fn planner(tiger: &Tiger) -> cardespot::Result<DefaultBoundsDespot<Tiger>> {
-    ///     let config = DespotConfig { budget: Budget::Trials(200), ..DespotConfig::default() };
+    ///     let config = DespotConfig::default().budget(Budget::Trials(200));
     ///     Despot::with_default_bounds(tiger, config)
     /// }
     /// let tiger = Tiger::default();

@@ -46,10 +46,11 @@ pub enum RootBelief {
 /// use cardespot::planner::{Budget, PomcpConfig};
 ///
 /// assert!(PomcpConfig::default().validate().is_ok());
-/// let bad = PomcpConfig { depth: 0, ..PomcpConfig::default() };
+/// let bad = PomcpConfig::default().depth(0);
 /// assert!(bad.validate().unwrap_err().to_string().contains("depth"));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct PomcpConfig {
     /// The search budget: [`Budget::Trials`] counts simulations (default 1 s of wall time).
     pub budget: Budget,
@@ -65,6 +66,8 @@ pub struct PomcpConfig {
     /// Where the root's states come from (default [`RootBelief::Given`]).
     pub belief: RootBelief,
 }
+
+setters!(PomcpConfig { budget: Budget, max_simulations: Option<u64>, depth: usize, exploration: Exploration, reuse_tree: bool, belief: RootBelief });
 
 impl Default for PomcpConfig {
     fn default() -> Self {
