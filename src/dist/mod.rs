@@ -11,6 +11,8 @@
 //! | [`Bernoulli`] | `bool` | finite |
 //! | [`UniformInt`] | `usize` in `0..n` | finite |
 //! | [`Delta`] | any [`SiteValue`] | one point |
+//! | [`RoundedNormal`] | `i64`: the cell a normal reading falls in | countable; finite when clamped |
+//! | [`RangeSensor`] | `usize`: the cell of a range reading with a maximum and dropouts | finite |
 //! | [`Normal`], [`Uniform`], [`Beta`], [`Gamma`] | a real | continuous |
 //! | [`Dirichlet`] | [`Simplex`] | continuous |
 //! | [`MultivariateNormal`] | `SVector<R, N>` | continuous |
@@ -42,6 +44,8 @@ mod mvn;
 mod normal;
 mod param;
 mod rand_interop;
+mod range_sensor;
+mod rounded_normal;
 mod table;
 mod uniform;
 mod uniform_int;
@@ -59,6 +63,8 @@ pub use gamma::Gamma;
 pub use mvn::MultivariateNormal;
 pub use normal::Normal;
 pub use param::Param;
+pub use range_sensor::RangeSensor;
+pub use rounded_normal::RoundedNormal;
 pub use table::try_array;
 pub use uniform::Uniform;
 pub use uniform_int::UniformInt;

@@ -19,8 +19,8 @@
 //! ```
 
 use crate::dist::{
-    Bernoulli, Beta, Categorical, Delta, Dirichlet, Distribution, Gamma, Normal, Param, Simplex,
-    Uniform, UniformInt,
+    Bernoulli, Beta, Categorical, Delta, Dirichlet, Distribution, Gamma, Normal, Param,
+    RangeSensor, RoundedNormal, Simplex, Uniform, UniformInt,
 };
 use crate::value::{Category, SiteValue};
 
@@ -45,6 +45,8 @@ rand_distribution! {
     [] Gamma<f64> => f64,
     [] Normal<f64> => f64,
     [] Param<f64> => f64,
+    [] RangeSensor<f64> => usize,
+    [] RoundedNormal<f64> => i64,
     [] Uniform<f64> => f64,
     [] UniformInt => usize,
 }

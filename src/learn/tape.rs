@@ -23,7 +23,7 @@ use std::fmt;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use crate::real::{Real, digamma, ln_gamma};
+use crate::real::{Real, digamma, ln_gamma, normal_cdf};
 use crate::value::{SiteValue, Value};
 
 const NONE: u32 = u32::MAX;
@@ -432,5 +432,10 @@ impl Real for Var {
     }
     fn ln_gamma(self) -> Self {
         self.unary(ln_gamma(self.val), digamma(self.val))
+    }
+    fn normal_cdf(self) -> Self {
+        // dΦ/dx = φ(x) = e^{−x²/2} / √(2π).
+        let density = (-0.5 * self.val * self.val).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        self.unary(normal_cdf(self.val), density)
     }
 }

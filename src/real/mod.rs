@@ -6,6 +6,7 @@
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
+mod cdf;
 mod special;
 pub use special::{digamma, erf, erfc, ln_gamma, normal_cdf};
 
@@ -51,6 +52,12 @@ pub trait Real:
     fn powi(self, n: i32) -> Self;
     /// ln Γ(x) for x > 0.
     fn ln_gamma(self) -> Self;
+    /// Φ(x), the standard normal distribution function (for sensors that round a Gaussian
+    /// reading). The default evaluates it with this type's own arithmetic, so a gradient type
+    /// differentiates through it; `f64` and the learner's `Var` evaluate it directly.
+    fn normal_cdf(self) -> Self {
+        cdf::normal_cdf_of(self)
+    }
     /// Zero.
     fn zero() -> Self {
         Self::from_f64(0.0)
@@ -98,6 +105,10 @@ impl Real for f64 {
     #[inline]
     fn ln_gamma(self) -> Self {
         ln_gamma(self)
+    }
+    #[inline]
+    fn normal_cdf(self) -> Self {
+        normal_cdf(self)
     }
 }
 

@@ -1,8 +1,9 @@
 //! The causal bridge: an SCM read as a POMDP under interventional, observational and
 //! counterfactual semantics, tabulated or sampled, on GridWorldConfounded, small hand-checked
-//! models, the ward and the windy crossing.
+//! models, the ward, the windy crossing and a robot docking by sonar.
 
 mod bridge;
 mod crossing;
+mod docking;
 mod semantics;
 mod ward;

@@ -57,6 +57,24 @@ fn every_log_prob_gradient_matches_finite_differences() {
     check_grad("Beta", &[2.2, 3.1, 0.35], |t| {
         Beta::with_params(t[0], t[1]).unwrap().log_prob(&t[2])
     });
+    // The sensors: a rounded reading near its mean, one in the upper tail, a clamped end cell,
+    // and a range sensor (range, noise, dropout).
+    for (k, loc) in [(1i64, 0.7), (6, 0.1), (-2, 0.4)] {
+        check_grad("RoundedNormal", &[loc, 0.9], move |t| {
+            cardespot::dist::RoundedNormal::with_params(t[0], t[1], 0.5)
+                .unwrap()
+                .saturating(-2, 8)
+                .unwrap()
+                .log_prob(&k)
+        });
+    }
+    for k in [3usize, 8] {
+        check_grad("RangeSensor", &[2.2, 0.4, 0.1], move |t| {
+            cardespot::dist::RangeSensor::with_params(t[0], t[1], 4.0, t[2], 0.5)
+                .unwrap()
+                .log_prob(&k)
+        });
+    }
     check_grad("Uniform", &[-1.0, 2.5, 0.5], |t| {
         Uniform::with_bounds(t[0], t[1]).unwrap().log_prob(&t[2])
     });

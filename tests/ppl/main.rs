@@ -8,5 +8,6 @@ mod gridworld;
 mod handlers;
 mod learn;
 mod macro_behaviour;
+mod sensors;
 mod small_ints;
 mod struct_values;
