@@ -17,7 +17,7 @@
 # return ± SE, total trials, process CPU seconds, trials per CPU-second, model steps of the
 # searches and their millions per CPU-second, and peak RSS, then the ratios ours / C++ (min /
 # median / max over the pairs). PROBLEMS (default "tag rs78 rs1111
-# lasertag") chooses the problems; SECOND_RUNS=N adds, per problem, N episodes per side at 1 s
+# lasertag") chooses the problems; SECOND_RUNS=N (N ≥ 2) adds, per problem, N episodes per side at 1 s
 # per step and their trials per step. Needs cmake, g++, make, patch and GNU time
 # (/usr/bin/time).
 set -euo pipefail
@@ -27,6 +27,11 @@ trials=${2:-200}
 runs=${3:-10}
 pairs=${4:-3}
 work=${WORK:-/tmp/cardespot-cpp}
+# Our evaluations report a mean ± SE, which needs two episodes.
+if [ "$runs" -lt 2 ] || { [ "${SECOND_RUNS:-0}" -ne 0 ] && [ "${SECOND_RUNS:-0}" -lt 2 ]; }; then
+  echo "RUNS and SECOND_RUNS must be at least 2 (a standard error needs two episodes)" >&2
+  exit 2
+fi
 repo=$(cd "$(dirname "$0")/.." && pwd)
 
 echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); trials/step $trials, runs $runs, pairs $pairs" >&2

@@ -9,7 +9,8 @@
 #[inline(always)]
 #[allow(clippy::cast_possible_truncation)]
 pub(crate) fn id32(n: usize) -> u32 {
-    if n > u32::MAX as usize {
+    // u32::MAX itself is the tables' "none" sentinel.
+    if n >= u32::MAX as usize {
         past_u32(n);
     }
     n as u32

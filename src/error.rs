@@ -87,6 +87,17 @@ pub enum Error {
         /// The observed site that most often ruled an execution out.
         site: String,
     },
+    /// Every execution has probability zero and no observed value ruled one out: a latent
+    /// site's distribution gives the values it can take no mass (a `Delta` at NaN, which
+    /// equals no value), or a value a handler imposed has probability zero.
+    #[error(
+        "every execution has probability zero, and no observed value ruled one out: {}",
+        describe_zero(site.as_deref())
+    )]
+    ZeroProbability {
+        /// The latent site whose own distribution gave its values no mass, if one did.
+        site: Option<String>,
+    },
     /// Exact enumeration met a site whose distribution has no finite support.
     #[error(
         "site `{site}` has a {dist} distribution, whose support is not finite, so it cannot be \
@@ -327,6 +338,19 @@ pub enum Error {
     Pruned(Pruning),
 }
 
+/// The explanation of [`Error::ZeroProbability`].
+fn describe_zero(site: Option<&str>) -> String {
+    match site {
+        Some(s) => format!(
+            "the distribution of latent site `{s}` gives every value it can take probability \
+             zero (a Delta at NaN equals no value, so it has none); check its parameters"
+        ),
+        None => "a value a handler imposed (by replay, or an intervention on a scored site) has \
+                 probability zero; check the value given"
+            .to_string(),
+    }
+}
+
 /// The payload of the internal pruning signal: it cannot be constructed outside the crate
 /// (only passed on, as any error a handler receives).
 #[doc(hidden)]
@@ -391,8 +415,9 @@ impl Error {
     /// let io = std::io::Error::new(std::io::ErrorKind::NotFound, "map.csv is missing");
     /// let e = Error::model(io);
     /// assert_eq!(e.to_string(), "model error: map.csv is missing");
+    /// // The chain leads to the user's own error.
     /// let cause = e.source().unwrap();
-    /// assert_eq!(cause.to_string(), "map.csv is missing");
+    /// assert_eq!(cause.downcast_ref::<std::io::Error>().unwrap().kind(), std::io::ErrorKind::NotFound);
     /// let Error::Model(m) = &e else { unreachable!() };
     /// assert!(m.downcast_ref::<std::io::Error>().is_some());
     /// // A plain message works too.
@@ -420,8 +445,8 @@ impl Error {
 }
 
 /// The cause of an [`Error::Model`] (the user's own error) or an [`Error::Io`] (the operating
-/// system's), shared so that [`enum@Error`] stays `Clone`. Its `Display` is the cause's, and
-/// its `source()` the cause's source.
+/// system's), shared so that [`enum@Error`] stays `Clone`. It is not itself in the chain:
+/// `Error::source()` returns the cause (it derefs to it), whose own `source()` goes on.
 #[derive(Clone)]
 pub struct Cause(std::sync::Arc<dyn std::error::Error + Send + Sync>);
 
@@ -454,9 +479,12 @@ impl std::fmt::Display for Cause {
     }
 }
 
-impl std::error::Error for Cause {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        self.0.source()
+/// The cause itself: what [`enum@Error`]'s `source()` returns (so a walk of the chain meets
+/// the user's own error, and `downcast_ref` on it works).
+impl std::ops::Deref for Cause {
+    type Target = dyn std::error::Error + Send + Sync;
+    fn deref(&self) -> &Self::Target {
+        &*self.0
     }
 }
 

@@ -188,12 +188,8 @@ pub(crate) fn plan(world: &Grid, args: &Args, learned: &Params, truth: &Params) 
     }
     if runs(Which::Observational) {
         planner_row!(&world_do, tab!(lp.observational())?, "OAR-DESPOT, learned");
+        // The reflex takes every action somewhere it is asked (tabulating refuses otherwise).
         let m = tab!(gt.observational())?;
-        println!(
-            "  OAR's model: {} (state, action) pairs the reflex never takes, so OAR cannot \
-             predict them and avoids them",
-            m.never_taken().len()
-        );
         planner_row!(&world_do, m, "OAR-DESPOT, ground truth");
     }
     if runs(Which::Interventional) {

@@ -185,7 +185,10 @@ impl<P: CausalStep, Sem: Semantics> PomdpBuilder<'_, P, Sem> {
     }
 
     /// A model that samples every step from the SCM (no list of states; see
-    /// [`SampledPomdp`]). A reward range is required.
+    /// [`SampledPomdp`]). A reward range is required. It cannot know in advance which actions
+    /// the reflex never takes: a step whose action has no outcome ends at the worst reward,
+    /// whether or not [`allow_never_taken`](Self::allow_never_taken) was called (tabulate to
+    /// have such rows refused).
     ///
     /// # Errors
     /// The problem's validation errors; [`Error::InvalidConfig`](crate::Error::InvalidConfig)

@@ -308,6 +308,12 @@ impl<R: Real> Enumerator<R> {
     /// # Errors
     /// [`Error::TooManyExecutions`] when path `max + 1` would begin.
     pub(crate) fn next_path(&mut self, max: usize) -> Result<bool> {
+        if max == 0 {
+            return Err(Error::InvalidConfig {
+                param: "max_executions",
+                reason: "an enumeration needs at least one execution (the default is 10⁷)".into(),
+            });
+        }
         if self.executions > 0 && !self.advance() {
             return Ok(false);
         }

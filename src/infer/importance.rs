@@ -17,6 +17,7 @@ use crate::value::{IntoValue, SiteValue};
 
 /// A probability or expectation estimated by sampling, with its standard error.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Estimate {
     /// The estimate.
     pub mean: f64,

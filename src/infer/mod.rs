@@ -9,7 +9,7 @@ mod exact;
 mod importance;
 mod limits;
 mod table;
-pub(crate) mod weighted;
+mod weighted;
 
 pub use counterfactual::{CounterfactualExt, CounterfactualQuery};
 pub use exact::{EnumerateOptions, Exact, enumerate, enumerate_with};
@@ -38,11 +38,11 @@ pub fn trace<M: Model<f64>>(model: &M, seed: u64) -> Result<(M::Output, Trace)> 
         model.run_in(query.next_run(), &mut h)
     };
     let Some(out) = sampler.visited.finish(out)? else {
-        return Err(Error::ZeroEvidence {
-            site: sampler.zero_site.map_or_else(
-                || crate::infer::weighted::zero_without_evidence(None),
-                |s| s.name.to_string(),
-            ),
+        return Err(match sampler.zero_site {
+            Some(s) => Error::ZeroEvidence {
+                site: s.name.to_string(),
+            },
+            None => Error::ZeroProbability { site: None },
         });
     };
     query.end()?;

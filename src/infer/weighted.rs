@@ -302,32 +302,21 @@ impl ZeroSites {
     }
 
     /// [`Error::ZeroEvidence`] naming the site that ruled out most executions (ties: the
-    /// alphabetically first name); with no evidence site, the latent site whose support had
-    /// no mass, or the handler's imposed values.
+    /// alphabetically first name); with no evidence site, [`Error::ZeroProbability`] naming the
+    /// latent site whose support had no mass, if any.
     pub(crate) fn error(&self) -> Error {
-        let site = match self
+        match self
             .observed
             .values()
             .max_by_key(|(c, s)| (*c, std::cmp::Reverse(s.name)))
         {
-            Some((_, s)) => s.name.to_string(),
-            None => zero_without_evidence(self.point),
-        };
-        Error::ZeroEvidence { site }
-    }
-}
-
-/// The `site` of a zero evidence that no observed value caused.
-pub(crate) fn zero_without_evidence(point: Option<&'static SiteInfo>) -> String {
-    match point {
-        Some(s) => format!(
-            "{} (not an observed value: every value this latent site can take has probability \
-             zero under its own distribution, as a Delta at NaN, which equals no value, has)",
-            s.name
-        ),
-        None => "(no observed site: a value a handler imposed, by replay or an intervention on \
-                 a scored site, has probability zero)"
-            .to_string(),
+            Some((_, s)) => Error::ZeroEvidence {
+                site: s.name.to_string(),
+            },
+            None => Error::ZeroProbability {
+                site: self.point.map(|s| s.name.to_string()),
+            },
+        }
     }
 }
 

@@ -31,6 +31,9 @@ use crate::rng::stream;
 /// The most steps one fit accepts (10⁸).
 pub const MAX_STEPS: usize = 100_000_000;
 
+/// The largest mini-batch (10⁷ records drawn per step).
+pub const MAX_BATCH: usize = 10_000_000;
+
 /// The learner's settings.
 #[derive(Clone, Debug)]
 #[non_exhaustive]
@@ -172,6 +175,18 @@ fn fit<M: Model<Var>>(
             reason: "a mini-batch needs at least one record (or batch: None for full-batch \
                      steps)"
                 .into(),
+        });
+    }
+    if let Some(b) = cfg.batch
+        && b > MAX_BATCH
+    {
+        return Err(Error::InvalidConfig {
+            param: "batch",
+            reason: format!(
+                "a mini-batch of {b} records exceeds the limit of {MAX_BATCH} \
+                 (`learn::MAX_BATCH`): use a smaller batch, or full-batch steps (batch: None), \
+                 which weigh each distinct record once by its count"
+            ),
         });
     }
     if let Some(b) = cfg.batch

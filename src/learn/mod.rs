@@ -39,5 +39,5 @@ pub mod transform;
 
 pub use adam::{Adam, AdamConfig};
 pub use data::{Dataset, Grouped};
-pub use map::{Fit, MAX_STEPS, MapConfig, fit_map, fit_map_with_progress};
+pub use map::{Fit, MAX_BATCH, MAX_STEPS, MapConfig, fit_map, fit_map_with_progress};
 pub use params::{FittedParam, ParamValues, Params, SupportKind, WithParams};

@@ -167,15 +167,14 @@ pub(super) fn record_log_lik<M: Model<Var>>(
         }
     }
     if paths.is_empty() {
-        return Err(Error::ZeroEvidence {
-            site: format!(
-                "{} (in distinct record #{which}: {:?})",
-                zero_site.map_or_else(
-                    || crate::infer::weighted::zero_without_evidence(zero_point),
-                    |s| s.name.to_string()
-                ),
-                record
-            ),
+        let within = |name: &str| format!("{name} (in distinct record #{which}: {record:?})");
+        return Err(match zero_site {
+            Some(s) => Error::ZeroEvidence {
+                site: within(s.name),
+            },
+            None => Error::ZeroProbability {
+                site: Some(within(zero_point.map_or("(imposed value)", |s| s.name))),
+            },
         });
     }
     if let Some(slot) = unvisited

@@ -213,10 +213,10 @@ impl<M: ModelInfo> With<M, ParamValues> {
             Vec::with_capacity(params.params.len());
         let mut by_address = AHashMap::with_capacity(params.params.len());
         for p in &params.params {
-            if p.site.trim() != p.site || p.site.chars().any(char::is_whitespace) {
+            if p.site.trim() != p.site {
                 return Err(Error::InvalidQuery(format!(
-                    "parameter `{}` has white space in its address: a saved address is written \
-                     without any (`w[3]`, `x[1,2]`); correct the file",
+                    "parameter `{}` has white space around its address: a saved address is \
+                     written without (`w[3]`, `x[1, 2]`); correct the file",
                     p.site
                 )));
             }

@@ -276,9 +276,11 @@ pub fn gradient_into(output: Var, adjoint: &mut Vec<f64>) -> Result<(), TapeErro
     })
 }
 
-/// The adjoint of `x` in a buffer filled by [`gradient_into`].
+/// The adjoint of `x` in a buffer that [`gradient_into`] filled on this thread's current tape:
+/// 0 for a constant and for a `Var` of another tape (another thread, before the last
+/// [`reset`], or poisoned), on which an output of the current tape cannot depend.
 pub fn adjoint_of(adjoint: &[f64], x: Var) -> f64 {
-    if x.idx == NONE {
+    if x.idx == NONE || x.tape == POISON || TAPE.with(|t| t.borrow().id) != x.tape {
         0.0
     } else {
         adjoint.get(x.idx as usize).copied().unwrap_or(0.0)

@@ -21,7 +21,7 @@
 
 use rand::RngExt;
 
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Error, Result};
 use crate::pomdp::finite::{FinitePomdp, Transition};
 use crate::pomdp::model::{Pomdp, check_action};
 use crate::rng::Stream;
@@ -189,7 +189,10 @@ pub trait BeliefUpdater<P: Pomdp> {
     /// the episode step (for error messages), `rng` the updater's stream for this step.
     ///
     /// # Errors
-    /// [`Error::BeliefDepleted`] when no particle explains the observation.
+    /// [`Error::BeliefDepleted`] when no particle explains the observation; for the crate's
+    /// updaters also [`Error::InvalidQuery`] naming a NaN, infinite or negative observation
+    /// probability or likelihood, and [`Error::InvalidConfig`] for a [`ParticleFilter`] whose
+    /// settings do not [`validate`](ParticleFilter::validate).
     fn update(
         &mut self,
         model: &P,
@@ -362,11 +365,11 @@ impl ParticleFilter {
     /// Checks the settings (they are public fields): every update does, before it allocates.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] for `n` outside 1 to [`MAX_FILTER_PARTICLES`] or an
-    /// `ess_fraction` outside [0, 1] (NaN included).
-    pub fn validate(&self) -> Result<()> {
+    /// [`ConfigError`] for `n` outside 1 to [`MAX_FILTER_PARTICLES`] or an `ess_fraction`
+    /// outside [0, 1] (NaN included).
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.n == 0 || self.n > MAX_FILTER_PARTICLES {
-            return Err(Error::InvalidConfig {
+            return Err(ConfigError {
                 param: "ParticleFilter::n",
                 reason: format!(
                     "a particle filter keeps 1 to {MAX_FILTER_PARTICLES} particles, got {}",
@@ -375,7 +378,7 @@ impl ParticleFilter {
             });
         }
         if !(0.0..=1.0).contains(&self.ess_fraction) {
-            return Err(Error::InvalidConfig {
+            return Err(ConfigError {
                 param: "ParticleFilter::ess_fraction",
                 reason: format!(
                     "the resampling threshold is a fraction of the particles, in [0, 1] (0: never \

@@ -8,7 +8,7 @@
 
 use std::time::Duration;
 
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Error, Result};
 use crate::pomdp::belief::{BeliefUpdater, ParticleBelief};
 use crate::pomdp::model::{Pomdp, check_action};
 use crate::pomdp::planning::Planner;
@@ -23,16 +23,16 @@ impl SimConfig {
     /// Checks the settings (they are public fields): [`run_episode`] does before it starts.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] for `max_steps` outside 1 to [`MAX_EPISODE_STEPS`].
+    /// [`ConfigError`] for `max_steps` outside 1 to [`MAX_EPISODE_STEPS`].
     ///
     /// ```
     /// use cardespot::pomdp::SimConfig;
     /// assert!(SimConfig::default().validate().is_ok());
     /// assert!(SimConfig::default().max_steps(0).validate().is_err());
     /// ```
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.max_steps == 0 || self.max_steps > MAX_EPISODE_STEPS {
-            return Err(Error::InvalidConfig {
+            return Err(ConfigError {
                 param: "max_steps",
                 reason: format!(
                     "an episode takes 1 to {MAX_EPISODE_STEPS} steps \
@@ -230,7 +230,8 @@ where
             reason: format!("the world's discount must lie in (0, 1], got {discount}"),
         });
     }
-    if (world.discount() - model.discount()).abs() > 1e-12 {
+    let gap = (world.discount() - model.discount()).abs();
+    if gap.is_nan() || gap > 1e-12 {
         return Err(Error::InvalidConfig {
             param: "model",
             reason: format!(

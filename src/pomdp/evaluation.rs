@@ -10,7 +10,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Error, Result};
 use crate::pomdp::belief::BeliefUpdater;
 use crate::pomdp::episode::{EpisodeResult, SimConfig, Termination, run_episode};
 use crate::pomdp::model::Pomdp;
@@ -21,20 +21,21 @@ use crate::rng::keys::EPISODE;
 
 /// The most episodes one evaluation runs (10⁶): it keeps every episode's record (its actions
 /// and, when asked, its states) until it ends. Run more in batches of seeds
-/// ([`evaluate_seeds`]).
+/// ([`evaluate_seeds`]) and summarise them together with [`Evaluation::from_episodes`].
 pub const MAX_EPISODES: usize = 1_000_000;
 
 /// The most histogram bins an evaluation draws ([`EvalConfig::histogram_bins`]).
 pub const MAX_HISTOGRAM_BINS: usize = 10_000;
 
-/// The most steps an evaluation records over all its episodes (2.5 · 10⁸, 2 GB of actions):
-/// `episodes × sim.max_steps` beyond it is refused up front.
-pub const MAX_RECORDED_STEPS: usize = 250_000_000;
+/// The most bytes of episode records one run of [`evaluate_seeds`] (or [`evaluate`]) may keep
+/// (2 GiB): `episodes × max_steps` actions of 8 bytes, and as many states when
+/// [`SimConfig::record_states`] is on; beyond it the run is refused up front.
+pub const MAX_RECORD_BYTES: usize = 1 << 31;
 
-/// [`Error::InvalidConfig`] unless `bins` is 1 to [`MAX_HISTOGRAM_BINS`].
-fn check_bins(bins: usize) -> Result<()> {
+/// [`ConfigError`] unless `bins` is 1 to [`MAX_HISTOGRAM_BINS`].
+fn check_bins(bins: usize) -> Result<(), ConfigError> {
     if bins == 0 || bins > MAX_HISTOGRAM_BINS {
-        return Err(Error::InvalidConfig {
+        return Err(ConfigError {
             param: "histogram_bins",
             reason: format!("a histogram has 1 to {MAX_HISTOGRAM_BINS} bins, got {bins}"),
         });
@@ -43,12 +44,13 @@ fn check_bins(bins: usize) -> Result<()> {
 }
 
 impl EvalConfig {
-    /// Checks the settings (they are public fields): every evaluation does before it runs.
+    /// Checks the settings (they are public fields): every evaluation does before it runs
+    /// (and then counts the recorded states' bytes too).
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] for fewer than 2 or more than [`MAX_EPISODES`] episodes, a
-    /// histogram of 0 or more than [`MAX_HISTOGRAM_BINS`] bins, simulation settings that do
-    /// not [`validate`](SimConfig::validate), or more than [`MAX_RECORDED_STEPS`] steps in all.
+    /// [`ConfigError`] for fewer than 2 or more than [`MAX_EPISODES`] episodes, a histogram
+    /// of 0 or more than [`MAX_HISTOGRAM_BINS`] bins, simulation settings that do not
+    /// [`validate`](SimConfig::validate), or more than [`MAX_RECORD_BYTES`] of actions.
     ///
     /// ```
     /// use cardespot::pomdp::EvalConfig;
@@ -56,24 +58,29 @@ impl EvalConfig {
     /// let e = EvalConfig::default().episodes(1).validate().unwrap_err();
     /// assert!(e.to_string().contains("at least 2 episodes"));
     /// ```
-    pub fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         check_bins(self.histogram_bins)?;
-        check_run(self.episodes, &self.sim)
+        check_run(self.episodes, &self.sim, 0)
     }
 }
 
-/// [`Error::InvalidConfig`] unless `episodes` episodes of `sim` fit the limits.
-fn check_run(episodes: usize, sim: &SimConfig) -> Result<()> {
+/// [`ConfigError`] unless `episodes` episodes of `sim`, whose states take `state_bytes` each,
+/// fit the limits.
+fn check_run(episodes: usize, sim: &SimConfig, state_bytes: usize) -> Result<(), ConfigError> {
     check_episodes(episodes)?;
     sim.validate()?;
-    if episodes.saturating_mul(sim.max_steps) > MAX_RECORDED_STEPS {
-        return Err(Error::InvalidConfig {
+    let per_step = std::mem::size_of::<usize>() + if sim.record_states { state_bytes } else { 0 };
+    let bytes = episodes
+        .saturating_mul(sim.max_steps)
+        .saturating_mul(per_step);
+    if bytes > MAX_RECORD_BYTES {
+        return Err(ConfigError {
             param: "episodes",
             reason: format!(
-                "{episodes} episodes of up to {} steps would record more than \
-                     {MAX_RECORDED_STEPS} steps (`pomdp::MAX_RECORDED_STEPS`): run fewer \
-                     episodes or shorter ones, or run them in batches of seeds with \
-                     `evaluate_seeds`",
+                "{episodes} episodes of up to {} steps would keep up to {bytes} bytes of \
+                 records, more than {MAX_RECORD_BYTES} (`pomdp::MAX_RECORD_BYTES`): run fewer \
+                 or shorter episodes, record no states, or run them in batches of seeds with \
+                 `evaluate_seeds`",
                 sim.max_steps
             ),
         });
@@ -81,23 +88,30 @@ fn check_run(episodes: usize, sim: &SimConfig) -> Result<()> {
     Ok(())
 }
 
-/// [`Error::InvalidConfig`] unless `n` is 2 to [`MAX_EPISODES`].
-fn check_episodes(n: usize) -> Result<()> {
+/// [`ConfigError`] unless `n` is 2 to [`MAX_EPISODES`].
+fn check_episodes(n: usize) -> Result<(), ConfigError> {
+    check_two(n)?;
+    if n > MAX_EPISODES {
+        return Err(ConfigError {
+            param: "episodes",
+            reason: format!(
+                "an evaluation runs 2 to {MAX_EPISODES} episodes, got {n}: run more in batches \
+                 of seeds with `evaluate_seeds` and summarise them with \
+                 `Evaluation::from_episodes`"
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// [`ConfigError`] unless there are two episodes or more: a standard error needs two.
+fn check_two(n: usize) -> Result<(), ConfigError> {
     if n < 2 {
-        return Err(Error::InvalidConfig {
+        return Err(ConfigError {
             param: "episodes",
             reason: format!(
                 "an evaluation's mean ± standard error needs at least 2 episodes, got {n}: run \
                  more, or run one episode with `run_episode`"
-            ),
-        });
-    }
-    if n > MAX_EPISODES {
-        return Err(Error::InvalidConfig {
-            param: "episodes",
-            reason: format!(
-                "an evaluation runs 2 to {MAX_EPISODES} episodes, got {n}: run more in batches \
-                 of seeds with `evaluate_seeds`"
             ),
         });
     }
@@ -155,8 +169,8 @@ pub struct Evaluation<S> {
     pub episodes: Vec<EpisodeResult<S>>,
     /// Mean discounted return.
     pub mean: f64,
-    /// Its standard error, sample std / √n (the C++ logger uses the population std); infinite
-    /// for a single episode, whose spread is unknown.
+    /// Its standard error, sample std / √n (the C++ logger uses the population std); an
+    /// evaluation has at least two episodes, so it is always finite.
     pub std_error: f64,
     /// Episodes that reached a terminal state.
     pub terminated: usize,
@@ -182,10 +196,11 @@ impl<S> Evaluation<S> {
     /// Summarises episode records.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`] for fewer than two episodes (no standard error) or more than
-    /// [`MAX_EPISODES`], or `bins` outside 1 to [`MAX_HISTOGRAM_BINS`].
+    /// [`Error::InvalidConfig`] for fewer than two episodes (no standard error), or `bins`
+    /// outside 1 to [`MAX_HISTOGRAM_BINS`]. Any number of episodes past that may be summarised
+    /// (batches of [`evaluate_seeds`] together).
     pub fn from_episodes(episodes: Vec<EpisodeResult<S>>, bins: usize) -> Result<Self> {
-        check_episodes(episodes.len())?;
+        check_two(episodes.len())?;
         check_bins(bins)?;
         let n = episodes.len() as f64;
         let returns: Vec<f64> = episodes.iter().map(|e| e.discounted_return).collect();
@@ -271,7 +286,7 @@ impl<S> Evaluation<S> {
     ///
     /// # Errors
     /// [`Error::InvalidConfig`] when the two evaluations did not run the same seeds in the
-    /// same order.
+    /// same order, or hold fewer than two episodes (their public `episodes` was emptied).
     pub fn paired_difference<T>(&self, other: &Evaluation<T>) -> Result<PairedDifference> {
         let same = self.episodes.len() == other.episodes.len()
             && self
@@ -293,6 +308,7 @@ impl<S> Evaluation<S> {
             .zip(&other.episodes)
             .map(|(a, b)| a.discounted_return - b.discounted_return)
             .collect();
+        check_two(d.len())?;
         let (mean, std_error) = mean_and_se(&d);
         Ok(PairedDifference {
             pairs: d.len(),
@@ -400,8 +416,8 @@ where
 ///
 /// # Errors
 /// [`Error::InvalidConfig`] for fewer than 2 or more than [`MAX_EPISODES`] seeds, simulation
-/// settings that do not [`validate`](SimConfig::validate), or more than [`MAX_RECORDED_STEPS`]
-/// steps in all; the first episode error in seed order.
+/// settings that do not [`validate`](SimConfig::validate), or records past
+/// [`MAX_RECORD_BYTES`]; the first episode error in seed order.
 ///
 /// ```
 /// use cardespot::models::tiger::Tiger;
@@ -440,7 +456,7 @@ where
     FP: Fn() -> Pl + Sync,
     FU: Fn() -> U + Sync,
 {
-    check_run(seeds.len(), sim)?;
+    check_run(seeds.len(), sim, std::mem::size_of::<W::State>())?;
     let n = seeds.len();
     progress.start(n as u64, "episodes");
     // One worker per thread, each with its own planner and updater, pulling episode indices

@@ -49,6 +49,7 @@ fn tables<P: FinitePomdp>(model: &P) -> Result<Vec<Vec<Vec<Outcome>>>> {
 
 /// The optimal finite-horizon values and policy of a fully observed model.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct FiniteHorizon {
     /// `values[t][s]`: the optimal expected discounted return from state `s` with `horizon − t`
     /// steps left (`values[horizon]` is all zero).
@@ -266,6 +267,7 @@ fn branches<P: ExplicitPomdp>(
 
 /// The optimal finite-horizon value of a POMDP from its initial belief.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct PomdpValue {
     /// V*(b₀): the optimal expected discounted return over the horizon.
     pub value: f64,

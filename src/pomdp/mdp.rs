@@ -5,6 +5,7 @@ use crate::pomdp::finite::{FinitePomdp, Transition};
 
 /// The optimal values and actions of the underlying MDP.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MdpSolution {
     /// The discount the values are for.
     pub discount: f64,

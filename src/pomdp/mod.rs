@@ -36,7 +36,7 @@ pub use episode::{
     EpisodeResult, MAX_EPISODE_STEPS, PlannerSeeds, SimConfig, Termination, run_episode,
 };
 pub use evaluation::{
-    EvalConfig, Evaluation, MAX_EPISODES, MAX_HISTOGRAM_BINS, MAX_RECORDED_STEPS, evaluate,
+    EvalConfig, Evaluation, MAX_EPISODES, MAX_HISTOGRAM_BINS, MAX_RECORD_BYTES, evaluate,
     evaluate_in, evaluate_seeds,
 };
 pub use finite::{ExplicitPomdp, FinitePomdp, JointOutcome, Transition, weigh_by_obs_prob};

@@ -5,6 +5,7 @@ use std::fmt;
 
 /// A histogram of returns over equal-width bins.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Histogram {
     /// The lower edge of the first bin.
     pub lo: f64,
@@ -15,9 +16,10 @@ pub struct Histogram {
 }
 
 impl Histogram {
-    /// Bins `values` into `bins` equal bins spanning their range.
+    /// Bins `values` into `bins` equal bins spanning their range (`bins` is taken into 1 to
+    /// [`MAX_HISTOGRAM_BINS`](crate::pomdp::MAX_HISTOGRAM_BINS)).
     pub fn new(values: &[f64], bins: usize) -> Self {
-        let bins = bins.max(1);
+        let bins = bins.clamp(1, crate::pomdp::MAX_HISTOGRAM_BINS);
         let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let mut counts = vec![0; bins];

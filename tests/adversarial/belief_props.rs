@@ -8,7 +8,7 @@ use cardespot::models::tiger::{Tiger, TigerState};
 use cardespot::planner::{Budget, Pomcp, PomcpConfig};
 use cardespot::pomdp::{
     BeliefUpdater, EvalConfig, ExactUpdater, MAX_EPISODE_STEPS, MAX_EPISODES, MAX_FILTER_PARTICLES,
-    MAX_HISTOGRAM_BINS, MAX_RECORDED_STEPS, ParticleBelief, ParticleFilter, SimConfig, evaluate,
+    MAX_HISTOGRAM_BINS, MAX_RECORD_BYTES, ParticleBelief, ParticleFilter, SimConfig, evaluate,
 };
 use cardespot::rng::stream;
 use proptest::prelude::*;
@@ -141,7 +141,7 @@ proptest! {
         let valid = (2..=MAX_EPISODES).contains(&episodes)
             && (1..=MAX_HISTOGRAM_BINS).contains(&bins)
             && (1..=MAX_EPISODE_STEPS).contains(&max_steps)
-            && episodes.saturating_mul(max_steps) <= MAX_RECORDED_STEPS;
+            && episodes.saturating_mul(max_steps).saturating_mul(8) <= MAX_RECORD_BYTES;
         // Run only what is cheap: a valid setting with many episodes is checked by validation.
         if valid && episodes > 3 {
             prop_assert!(cfg.validate().is_ok());

@@ -43,7 +43,7 @@ fn a_particle_filter_checks_its_public_settings_before_it_allocates() {
     let mut rng = stream(1, 0, 0);
     // Before: `new(10⁹)` aborted at its first update; an `ess_fraction` of NaN never resampled.
     let huge = ParticleFilter::new(MAX_FILTER_PARTICLES + 1);
-    let e = huge.validate().unwrap_err();
+    let e: Error = huge.validate().unwrap_err().into();
     assert!(config_error(&e, "ParticleFilter::n"), "{e:?}");
     let mut nan = ParticleFilter::new(100);
     nan.ess_fraction = f64::NAN;
@@ -99,6 +99,22 @@ fn a_world_and_a_model_with_different_discounts_are_refused() {
     .unwrap_err();
     assert!(config_error(&e, "model"), "{e:?}");
     assert!(e.to_string().contains("γ = 0.9 but"), "{e}");
+    // A NaN discount is no smaller a gap.
+    let nan = Tiger {
+        discount: f64::NAN,
+        ..Tiger::default()
+    };
+    let mut planner = Pomcp::new(PomcpConfig::default().budget(Budget::Trials(10))).unwrap();
+    let e = run_episode(
+        &model,
+        &nan,
+        &mut planner,
+        &mut ExactUpdater::new(),
+        0,
+        &SimConfig::default(),
+    )
+    .unwrap_err();
+    assert!(config_error(&e, "model"), "{e:?}");
 }
 
 #[derive(Category, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -265,13 +281,14 @@ fn nan_point() -> f64 {
 fn a_delta_at_nan_names_its_site_when_it_rules_everything_out() {
     // Before: the zero evidence named site "(none)".
     let e = nan_point().enumerate().unwrap_err();
-    let Error::ZeroEvidence { site } = &e else {
-        panic!("{e:?}")
-    };
-    assert!(
-        site.starts_with("x ") && site.contains("NaN"),
-        "the message should name `x` and say why: {site}"
+    assert_eq!(
+        e,
+        Error::ZeroProbability {
+            site: Some("x".into())
+        }
     );
+    let text = e.to_string();
+    assert!(text.contains("`x`") && text.contains("NaN"), "{text}");
 }
 
 #[model]
@@ -397,7 +414,10 @@ fn a_users_error_keeps_its_source_through_a_query() {
     };
     let io = cause.downcast_ref::<std::io::Error>().unwrap();
     assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
-    assert_eq!(e.source().unwrap().to_string(), "map.csv is missing");
+    // The chain's next link is the user's error itself, as a reporter walking it finds it.
+    let next = e.source().unwrap();
+    assert_eq!(next.to_string(), "map.csv is missing");
+    assert!(next.downcast_ref::<std::io::Error>().is_some());
 }
 
 #[test]

@@ -661,7 +661,21 @@ mod combinators {
             let got = chain().replay(trace).condition(assignment(&c)).enumerate();
             let (o, w) = world(&c);
             if w == 0.0 {
-                prop_assert!(matches!(got, Err(Error::ZeroEvidence { .. })), "{got:?}");
+                // The run stops at the first site of probability zero: evidence names it; a
+                // replayed (imposed) value there is a zero probability without evidence.
+                let mut received = [false; 3];
+                let first = (0..3).find(|&i| {
+                    let v = c.iter().find(|(s, _)| *s == i).map_or(drawn[i], |p| p.1);
+                    let p = p_true(i, &received);
+                    received[i] = v;
+                    (if v { p } else { 1.0 - p }) == 0.0
+                });
+                let conditioned = first.is_some_and(|i| c.iter().any(|(s, _)| *s == i));
+                if conditioned {
+                    prop_assert!(matches!(got, Err(Error::ZeroEvidence { .. })), "{got:?}");
+                } else {
+                    prop_assert!(matches!(got, Err(Error::ZeroProbability { site: None })), "{got:?}");
+                }
             } else {
                 let got = got.unwrap();
                 prop_assert!((got.evidence() - w).abs() < 1e-12, "{} vs {w}", got.evidence());

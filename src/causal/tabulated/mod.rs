@@ -65,9 +65,11 @@ pub struct NeverTaken<S, A> {
 /// (exact belief-space value iteration).
 ///
 /// Under observational (and counterfactual) semantics an action the reflex never takes at a
-/// state (zero evidence) has no outcome in the SCM's data: the planner's model then ends the
-/// episode with the lowest reward of the table ("never tried, so avoided"); such rows are
-/// counted by [`never_taken`](Self::never_taken).
+/// state (zero evidence) has no outcome in the SCM's data. Building refuses such a row that a
+/// planner can reach, unless [`allow_never_taken`](crate::causal::PomdpBuilder::allow_never_taken)
+/// was called: the planner's model then ends the episode there with the lowest reward of the
+/// table ("never tried, so avoided"); such rows are counted by
+/// [`never_taken`](Self::never_taken).
 pub struct TabulatedPomdp<P: Spec, Sem> {
     bridge: Bridge<P>,
     states: StateIndex<P::State>,
@@ -135,7 +137,7 @@ where
         };
         let placeholder = first.obs;
         if !allow_never_taken {
-            refuse_never_taken::<P>(&c.never_taken, &states, &c.reflex_cum, n_actions)?;
+            refuse_never_taken::<P>(&c.never_taken, &states, &c.reflex_cum, n_actions, inference)?;
         }
         let path = c.path_rewards;
         if let Some((lo, hi)) = problem.given_reward_range()
@@ -216,8 +218,9 @@ where
 
     /// The rows with no outcome: (state, reflex, action) for which the action's evidence has
     /// probability zero (observational: the reflex never takes it there; counterfactual: it
-    /// never takes the reflex). The planner's model ends the episode there with the lowest
-    /// reward of the table.
+    /// never takes the reflex). Non-empty only with
+    /// [`allow_never_taken`](crate::causal::PomdpBuilder::allow_never_taken): the planner's
+    /// model ends the episode there with the lowest reward of the table.
     pub fn never_taken(&self) -> &[NeverTaken<P::State, P::Action>] {
         &self.never_taken
     }
@@ -276,6 +279,7 @@ fn refuse_never_taken<P: Spec>(
     states: &StateIndex<P::State>,
     reflex_cum: &[f64],
     n: usize,
+    inference: Inference,
 ) -> Result<()>
 where
     P::State: Eq + Hash,
@@ -302,13 +306,19 @@ where
         reason: format!(
             "the reflex never takes {:?} at {:?}{} ({} row(s) in all): under these semantics \
              the model has no outcome for it there; call `.allow_never_taken()` before \
-             `.tabulate(..)` to end such steps at the worst reward, or check the reflex",
+             `.tabulate(..)` to end such steps at the worst reward, or check the reflex{}",
             first.action,
             first.state,
             first
                 .reflex
                 .map_or(String::new(), |r| format!(" after the reflex {r:?}")),
-            more + 1
+            more + 1,
+            match inference {
+                Inference::Exact => "",
+                Inference::Importance { .. } =>
+                    " (with importance sampling, a rare action may only have been missed: \
+                     more particles, or exact inference, tell the two apart)",
+            }
         ),
     })
 }

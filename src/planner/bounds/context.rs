@@ -20,6 +20,7 @@ pub(crate) fn policy_seed(seed: u64) -> u64 {
 /// fits them (a bound solved at another discount, or for another model, is refused there,
 /// before any node is evaluated) and may size its buffers.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct BoundSetup {
     /// K, the number of scenarios (a node holds at most K particles).
     pub scenarios: usize,
@@ -27,6 +28,18 @@ pub struct BoundSetup {
     pub depth: usize,
     /// γ, the model's discount.
     pub discount: f64,
+}
+
+impl BoundSetup {
+    /// The setup of a search of `scenarios` scenarios to `depth` at `discount`: what a planner
+    /// of one's own passes to the crate's bounds' `prepare`.
+    pub fn new(scenarios: usize, depth: usize, discount: f64) -> BoundSetup {
+        BoundSetup {
+            scenarios,
+            depth,
+            discount,
+        }
+    }
 }
 
 /// Checks that `built_for`, the discount a bound named `bound` was computed at, is the

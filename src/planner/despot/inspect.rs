@@ -8,6 +8,7 @@ use crate::pomdp::Pomdp;
 
 /// A read-only view of one node, for inspection and tests.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct NodeView {
     /// `true` for a belief node, `false` for an action node.
     pub belief: bool,

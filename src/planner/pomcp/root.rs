@@ -78,10 +78,17 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
                 break;
             }
             let s = &self.previous[rng.random_range(0..self.previous.len())];
-            if let Some((next, w)) = model.weighted_step(s, a, obs, &mut rng)?
-                && w > 0.0
-                && w.is_finite()
-            {
+            let Some((next, w)) = model.weighted_step(s, a, obs, &mut rng)? else {
+                continue;
+            };
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(Error::InvalidQuery(format!(
+                    "the model's weighted step from {s:?} with action {a} gave the observation \
+                     {obs:?} the likelihood {w} while POMCP reinvigorated its belief: a \
+                     likelihood must be finite and ≥ 0; check the model's weighted_step"
+                )));
+            }
+            if w > 0.0 {
                 found.push((next, w));
             }
         }
