@@ -22,7 +22,8 @@ use cardespot::planner::{
     ModeMdpPolicy, Pomcp, PomcpConfig, RandomPolicy,
 };
 use cardespot::pomdp::{
-    EvalConfig, Evaluation, ExactUpdater, Planner, Pomdp, SimConfig, evaluate_in, exact, solve_mdp,
+    DiscreteObs, EvalConfig, Evaluation, ExactUpdater, Planner, Pomdp, SimConfig, evaluate_in,
+    exact, solve_mdp,
 };
 use clap::Parser;
 
@@ -336,7 +337,7 @@ fn pomcp_run<W, M>(
     rollout: &str,
 ) -> cardespot::Result<Evaluation<()>>
 where
-    W: Pomdp,
+    W: Pomdp<Obs: DiscreteObs>,
     M: cardespot::pomdp::FinitePomdp<Obs = W::Obs>,
 {
     match rollout {
@@ -368,7 +369,7 @@ fn grid_rows<W, M>(
     rollout: &str,
 ) -> cardespot::Result<Evaluation<()>>
 where
-    W: Pomdp,
+    W: Pomdp<Obs: DiscreteObs>,
     M: cardespot::pomdp::FinitePomdp<Obs = W::Obs>,
 {
     if despot {

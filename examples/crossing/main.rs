@@ -60,7 +60,7 @@ type Planner<M> = Despot<
     ModelUpperBound,
 >;
 
-fn despot<M: Pomdp>(args: &Args) -> Result<Planner<M>> {
+fn despot<M: Pomdp<Obs: cardespot::pomdp::DiscreteObs>>(args: &Args) -> Result<Planner<M>> {
     let config = DespotConfig::default()
         .scenarios(args.scenarios)
         .depth(12)

@@ -307,7 +307,10 @@ type SampledPlanner<M> = Despot<
 >;
 
 /// A planner for a sampled model: no MDP table, so the trivial upper bound.
-fn planner_sampled<M: Pomdp>(m: &M, trials: u64) -> Result<SampledPlanner<M>> {
+fn planner_sampled<M: Pomdp<Obs: cardespot::pomdp::DiscreteObs>>(
+    m: &M,
+    trials: u64,
+) -> Result<SampledPlanner<M>> {
     Despot::for_model(
         m,
         config(trials),

@@ -13,7 +13,7 @@ use crate::pomdp::belief::{BeliefUpdater, ParticleBelief};
 use crate::pomdp::model::{Pomdp, check_action};
 use crate::pomdp::planning::Planner;
 use crate::rng::keys::{HISTORY, PLANNER, UPDATER, WORLD_START, WORLD_STEP};
-use crate::rng::{derive_seed, stable_hash, stream};
+use crate::rng::{derive_seed, stream};
 
 /// The most steps one episode may take (10⁷): [`SimConfig::max_steps`] beyond it is refused,
 /// so that every episode ends (its actions are recorded, 8 bytes a step).
@@ -63,18 +63,18 @@ pub enum PlannerSeeds {
 
 impl PlannerSeeds {
     /// The seed of the history that starts with the initial observation `obs0` (if any).
-    pub fn start<O: std::hash::Hash>(&self, obs0: Option<&O>) -> u64 {
+    pub fn start<O: crate::pomdp::ObsKey>(&self, obs0: Option<&O>) -> u64 {
         match self {
             PlannerSeeds::PerStep => 0,
             PlannerSeeds::PerHistory { seed } => {
-                derive_seed(*seed, HISTORY, obs0.map_or(0, |o| stable_hash(o) | 1))
+                derive_seed(*seed, HISTORY, obs0.map_or(0, |o| o.obs_key() | 1))
             }
         }
     }
 
     /// The seed of the history `h` followed by action `a` and observation `obs`.
-    pub fn extend<O: std::hash::Hash>(h: u64, a: usize, obs: &O) -> u64 {
-        derive_seed(h ^ stable_hash(obs), HISTORY, a as u64)
+    pub fn extend<O: crate::pomdp::ObsKey>(h: u64, a: usize, obs: &O) -> u64 {
+        derive_seed(h ^ obs.obs_key(), HISTORY, a as u64)
     }
 }
 

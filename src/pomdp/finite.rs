@@ -17,7 +17,7 @@ use crate::rng::Stream;
             `TrivialUpperBound`/`ModelUpperBound` for bounds, or tabulate a causal model over \
             its states with `.tabulate(states)`"
 )]
-pub trait FinitePomdp: Pomdp {
+pub trait FinitePomdp: Pomdp<Obs: crate::pomdp::DiscreteObs> {
     /// The number of states.
     fn num_states(&self) -> usize;
     /// The index of a state, in `0..num_states()`, or `None` for a state the model does not

@@ -25,6 +25,7 @@ pub mod exact;
 mod finite;
 mod mdp;
 pub(crate) mod model;
+mod obs;
 mod planning;
 mod stats;
 mod table;
@@ -44,6 +45,7 @@ pub use mdp::{MdpSolution, solve_mdp};
 pub use model::{
     Pomdp, Step, ValuedAction, check_action, draw_weighted, legal_actions_into, legal_in_all,
 };
+pub use obs::{Continuous, DiscreteObs, ObsKey};
 pub use planning::{PlanInfo, Planner};
 pub use stats::{Histogram, PairedDifference};
 pub(crate) use table::{Rows, StateIndex};

@@ -1,7 +1,6 @@
 //! The [`Pomdp`] trait: what a planner needs to know about a model.
 
 use std::fmt::Debug;
-use std::hash::Hash;
 
 use rand::RngExt;
 
@@ -63,8 +62,11 @@ pub struct ValuedAction {
 pub trait Pomdp: Sync {
     /// A world state.
     type State: Clone + Send + Sync + Debug;
-    /// An observation: a value the planner groups particles by.
-    type Obs: Copy + Eq + Hash + Send + Sync + Debug;
+    /// An observation. A discrete one (`Eq + Hash`: an enum, an integer, a cell) serves every
+    /// planner; a continuous one ([`Continuous`](crate::pomdp::Continuous)) serves the
+    /// particle filter, the episode simulator and planners for continuous observations, and
+    /// the tree planners refuse it at compile time ([`DiscreteObs`](crate::pomdp::DiscreteObs)).
+    type Obs: Copy + PartialEq + crate::pomdp::ObsKey + Send + Sync + Debug;
 
     /// The number of actions; actions are `0..num_actions()`.
     fn num_actions(&self) -> usize;

@@ -115,7 +115,7 @@ fn particle_filter_posterior_agrees_with_rejection() {
     assert!(pf > 0.2, "a shifted reading makes a gust likely: {pf}");
 }
 
-fn despot<M: Pomdp>()
+fn despot<M: Pomdp<Obs: cardespot::pomdp::DiscreteObs>>()
 -> Despot<M, DefaultPolicyLowerBound<ModelPolicy, M::State, M::Obs>, ModelUpperBound> {
     let config = DespotConfig::default()
         .scenarios(100)

@@ -2,6 +2,7 @@
 //! RockSample), their determinism and their errors, AR-DESPOT and POMCP alike.
 
 mod benchmark_models;
+mod continuous_obs;
 mod despot_determinism;
 mod despot_errors;
 mod despot_props;

@@ -64,7 +64,7 @@ impl<Pol, S, O> DefaultPolicyLowerBound<Pol, S, O> {
 
 impl<P, Pol> LowerBound<P> for DefaultPolicyLowerBound<Pol, P::State, P::Obs>
 where
-    P: Pomdp,
+    P: Pomdp<Obs: crate::pomdp::DiscreteObs>,
     Pol: RolloutPolicy<P>,
 {
     fn prepare(&mut self, model: &P, setup: &BoundSetup) -> Result<()> {
@@ -108,7 +108,7 @@ where
 
 impl<P, Pol> ListsChildren<P> for DefaultPolicyLowerBound<Pol, P::State, P::Obs>
 where
-    P: Pomdp,
+    P: Pomdp<Obs: crate::pomdp::DiscreteObs>,
     Pol: RolloutPolicy<P>,
 {
     /// Each group of the first three levels also sums its own rollout, in the order a rollout

@@ -21,7 +21,7 @@ use crate::pomdp::{ParticleBelief, Pomdp, ValuedAction, solve_mdp};
 #[derive(Debug, Clone)]
 struct ValueOnly<L>(L, usize);
 
-impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for ValueOnly<L> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, L: LowerBound<P>> LowerBound<P> for ValueOnly<L> {
     fn prepare(&mut self, model: &P, setup: &BoundSetup) -> crate::Result<()> {
         self.0.prepare(model, setup)
     }
@@ -65,7 +65,7 @@ enum Lists {
     Scrambled,
 }
 
-impl<P: Pomdp, L: LowerBound<P>> LowerBound<P> for Listing<L> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, L: LowerBound<P>> LowerBound<P> for Listing<L> {
     fn prepare(&mut self, model: &P, setup: &BoundSetup) -> crate::Result<()> {
         self.bound.prepare(model, setup)
     }
@@ -130,7 +130,7 @@ fn strip(s: SearchStats) -> SearchStats {
 /// is one it reused. Returns how many it reused.
 fn same_trees<P, L, U>(model: &P, belief: &ParticleBelief<P::State>, lower: L, upper: U) -> usize
 where
-    P: Pomdp,
+    P: Pomdp<Obs: crate::pomdp::DiscreteObs>,
     L: LowerBound<P> + Clone,
     U: UpperBound<P> + Clone,
 {
@@ -250,7 +250,7 @@ type Child<P> = (<P as Pomdp>::Obs, Vec<<P as Pomdp>::State>, Vec<u32>);
 
 /// The survivors of `states` stepped with `a` at `depth`, grouped by observation in order of
 /// first appearance: the children a search creates.
-fn children_of<P: Pomdp>(
+fn children_of<P: Pomdp<Obs: crate::pomdp::DiscreteObs>>(
     model: &P,
     states: &[P::State],
     ids: &[u32],

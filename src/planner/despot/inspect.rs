@@ -26,7 +26,7 @@ pub struct NodeView {
 
 impl<P, L, U> Despot<P, L, U>
 where
-    P: Pomdp,
+    P: Pomdp<Obs: crate::pomdp::DiscreteObs>,
     L: LowerBound<P>,
     U: UpperBound<P>,
 {

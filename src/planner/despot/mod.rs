@@ -100,7 +100,7 @@ pub struct SearchStats {
 /// # Ok::<(), cardespot::Error>(())
 /// ```
 #[derive(Debug)]
-pub struct Despot<P: Pomdp, L, U> {
+pub struct Despot<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, L, U> {
     config: DespotConfig,
     lower: L,
     upper: U,
@@ -145,7 +145,7 @@ pub struct Despot<P: Pomdp, L, U> {
 /// be `Clone`): build one planner with `?` and hand copies to
 /// [`evaluate_in`](crate::pomdp::evaluate_in)'s `|| planner.clone()`, so that no constructor
 /// error has to be unwrapped inside the closure.
-impl<P: Pomdp, L: Clone, U: Clone> Clone for Despot<P, L, U> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, L: Clone, U: Clone> Clone for Despot<P, L, U> {
     fn clone(&self) -> Self {
         Despot {
             config: self.config,
@@ -177,7 +177,7 @@ impl<P: Pomdp, L: Clone, U: Clone> Clone for Despot<P, L, U> {
 
 impl<P, L, U> Despot<P, L, U>
 where
-    P: Pomdp,
+    P: Pomdp<Obs: crate::pomdp::DiscreteObs>,
     L: LowerBound<P>,
     U: UpperBound<P>,
 {
@@ -271,7 +271,7 @@ pub type DefaultBoundsDespot<P> = Despot<
     MdpUpperBound,
 >;
 
-impl<P: FinitePomdp> DefaultBoundsDespot<P> {
+impl<P: FinitePomdp<Obs: crate::pomdp::DiscreteObs>> DefaultBoundsDespot<P> {
     /// A planner for `model` with random rollouts below and the MDP's values above (solved at
     /// the model's discount), checked against the model as [`for_model`](Self::for_model)
     /// does. Problem-specific bounds (a better rollout policy, a tighter upper bound) usually
@@ -307,7 +307,7 @@ impl<P: FinitePomdp> DefaultBoundsDespot<P> {
 
 impl<P, L, U> Planner<P> for Despot<P, L, U>
 where
-    P: Pomdp,
+    P: Pomdp<Obs: crate::pomdp::DiscreteObs>,
     L: LowerBound<P>,
     U: UpperBound<P>,
 {

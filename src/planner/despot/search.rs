@@ -29,7 +29,7 @@ enum ParticleSource {
 
 impl<P, L, U> Despot<P, L, U>
 where
-    P: Pomdp,
+    P: Pomdp<Obs: crate::pomdp::DiscreteObs>,
     L: LowerBound<P>,
     U: UpperBound<P>,
 {

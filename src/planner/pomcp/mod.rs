@@ -84,7 +84,7 @@ pub struct PomcpStats {
 /// # Ok::<(), cardespot::Error>(())
 /// ```
 #[derive(Debug)]
-pub struct Pomcp<P: Pomdp, R = ModelPolicy> {
+pub struct Pomcp<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R = ModelPolicy> {
     config: PomcpConfig,
     rollout: R,
     tree: Tree<P::Obs>,
@@ -113,7 +113,7 @@ pub struct Pomcp<P: Pomdp, R = ModelPolicy> {
 /// A copy of the planner as it stands: its configuration, rollout policy, tree and own
 /// belief (a fresh copy per worker in [`evaluate_in`](crate::pomdp::evaluate_in): build once
 /// with `?`, then `|| planner.clone()`).
-impl<P: Pomdp, R: Clone> Clone for Pomcp<P, R> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: Clone> Clone for Pomcp<P, R> {
     fn clone(&self) -> Self {
         Pomcp {
             config: self.config,
@@ -134,7 +134,7 @@ impl<P: Pomdp, R: Clone> Clone for Pomcp<P, R> {
     }
 }
 
-impl<P: Pomdp> Pomcp<P, ModelPolicy> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>> Pomcp<P, ModelPolicy> {
     /// A planner with `config` whose rollouts follow the model's
     /// [`default_action`](Pomdp::default_action) hook, or random legal actions.
     ///
@@ -158,7 +158,7 @@ impl<P: Pomdp> Pomcp<P, ModelPolicy> {
     }
 }
 
-impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> {
     /// A planner with `config` and a rollout policy.
     ///
     /// # Errors
@@ -230,7 +230,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
     }
 }
 
-impl<P: Pomdp, R: RolloutPolicy<P>> Planner<P> for Pomcp<P, R> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Planner<P> for Pomcp<P, R> {
     fn plan(
         &mut self,
         model: &P,

@@ -10,7 +10,7 @@ use crate::pomdp::{ParticleBelief, Pomdp};
 use crate::rng::keys::{POMCP_OWN_START as OWN_START, POMCP_REINVIGORATE as REINVIGORATE};
 use crate::rng::{Stream, stream};
 
-impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> {
     /// Sets up the root's states: the passed belief's cumulative weights, or the own belief
     /// (drawn from the passed one at an episode's start, reinvigorated after a step).
     pub(super) fn prepare_root(

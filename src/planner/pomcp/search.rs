@@ -14,7 +14,7 @@ use crate::pomdp::{ParticleBelief, Pomdp, check_action, legal_actions_into};
 use crate::rng::keys::POMCP_SIMULATION as SIMULATION;
 use crate::rng::{Stream, stream};
 
-impl<P: Pomdp, R: RolloutPolicy<P>> Pomcp<P, R> {
+impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> {
     /// Checks `model` against the configuration and the rollout policy (what
     /// [`search`](Self::search) checks first): the model's discount and its exploration
     /// constant c.
