@@ -456,11 +456,6 @@ impl Cause {
         Cause(std::sync::Arc::from(cause.into()))
     }
 
-    /// The cause.
-    pub fn cause(&self) -> &(dyn std::error::Error + Send + Sync + 'static) {
-        &*self.0
-    }
-
     /// The cause as `T`, when it is one.
     pub fn downcast_ref<T: std::error::Error + 'static>(&self) -> Option<&T> {
         self.0.downcast_ref::<T>()

@@ -6,7 +6,7 @@ use rand_distr::{Distribution as _, StandardNormal};
 
 use super::Distribution;
 use super::rounded_normal::interval_mass;
-use super::validate::{finite, invalid, positive, scale as valid_scale};
+use super::validate::{invalid, non_negative, positive, probability, scale as valid_scale};
 use crate::dist::{MAX_CATEGORIES, ParamError};
 use crate::error::Result;
 use crate::real::Real;
@@ -81,27 +81,14 @@ impl<R: Real> RangeSensor<R> {
         dropout: R,
         width: f64,
     ) -> Result<Self, ParamError> {
-        let r = finite(NAME, "range", range.to_f64())?;
-        if r < 0.0 {
-            return Err(invalid(
-                NAME,
-                "range",
-                format!("a distance must be ≥ 0, got {r}"),
-            ));
-        }
+        non_negative(NAME, "range", range.to_f64())?;
         valid_scale(NAME, "noise", noise.to_f64())?;
         positive(NAME, "max_range", max_range)?;
         positive(NAME, "width", width)?;
-        let d = dropout.to_f64();
-        if !(0.0..=1.0).contains(&d) {
-            return Err(invalid(
-                NAME,
-                "dropout",
-                format!("a probability must lie in [0, 1], got {d}"),
-            ));
-        }
+        probability(NAME, "dropout", dropout.to_f64())?;
+        // Both positive and finite: the ratio is positive, +∞ at worst.
         let cells = (max_range / width).ceil();
-        if cells.is_nan() || cells > MAX_CATEGORIES as f64 {
+        if cells > MAX_CATEGORIES as f64 {
             return Err(invalid(
                 NAME,
                 "width",

@@ -13,8 +13,9 @@ const NAME: &str = "RoundedNormal";
 /// The largest cell index a reading may reach, 2⁵²: below it every cell edge is an exact
 /// `f64`, so neighbouring cells never share an edge.
 const MAX_CELL_INDEX: u64 = 1 << 52;
-/// [`MAX_CELL_INDEX`] as an `f64` (exact).
-const MAX_CELL: f64 = 4_503_599_627_370_496.0;
+/// [`MAX_CELL_INDEX`] as an `f64` (exact: a power of two).
+#[allow(clippy::cast_precision_loss)]
+const MAX_CELL: f64 = MAX_CELL_INDEX as f64;
 
 /// A normal reading N(`loc`, `scale`²) reported as the cell it falls in: value `k` means the
 /// reading lay in [(k − ½)·`width`, (k + ½)·`width`), so P(k) = Φ(b) − Φ(a) with a and b the

@@ -173,7 +173,7 @@ pub(super) fn record_log_lik<M: Model<Var>>(
                 site: within(s.name),
             },
             None => Error::ZeroProbability {
-                site: Some(within(zero_point.map_or("(imposed value)", |s| s.name))),
+                site: zero_point.map(|s| within(s.name)),
             },
         });
     }

@@ -23,7 +23,7 @@ use rand::RngExt;
 
 use crate::error::{ConfigError, Error, Result};
 use crate::pomdp::finite::{FinitePomdp, Transition};
-use crate::pomdp::model::{Pomdp, check_action};
+use crate::pomdp::model::{Pomdp, check_action, checked_weighted_step};
 use crate::rng::Stream;
 
 /// A belief as weighted particles; the weights are normalised to sum to 1.
@@ -431,16 +431,9 @@ impl<P: Pomdp> BeliefUpdater<P> for ParticleFilter {
             if w == 0.0 {
                 continue;
             }
-            let Some((next, like)) = model.weighted_step(s, a, obs, rng)? else {
+            let Some((next, like)) = checked_weighted_step(model, s, a, obs, rng)? else {
                 continue;
             };
-            if !(like.is_finite() && like >= 0.0) {
-                return Err(Error::InvalidQuery(format!(
-                    "the model's weighted step from {s:?} with action {a} gave the observation \
-                     {obs:?} the likelihood {like}: a likelihood must be finite and ≥ 0; check \
-                     the model's weighted_step (or its observation probability)"
-                )));
-            }
             let p = w * like;
             if p > 0.0 && p.is_finite() {
                 states.push(next);

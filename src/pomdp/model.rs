@@ -242,3 +242,29 @@ pub fn check_action<P: Pomdp + ?Sized>(model: &P, a: usize) -> Result<()> {
         })
     }
 }
+
+/// [`Pomdp::weighted_step`] with its likelihood checked: what every particle updater calls.
+///
+/// # Errors
+/// The step's errors, and [`Error::InvalidQuery`] naming a NaN, infinite or negative
+/// likelihood (which no weight can be formed from).
+#[inline]
+pub(crate) fn checked_weighted_step<P: Pomdp + ?Sized>(
+    model: &P,
+    s: &P::State,
+    a: usize,
+    obs: P::Obs,
+    rng: &mut Stream,
+) -> Result<Option<(P::State, f64)>> {
+    let out = model.weighted_step(s, a, obs, rng)?;
+    if let Some((_, like)) = &out
+        && !(like.is_finite() && *like >= 0.0)
+    {
+        return Err(Error::InvalidQuery(format!(
+            "the model's weighted step from {s:?} with action {a} gave the observation {obs:?} \
+             the likelihood {like}: a likelihood must be finite and ≥ 0; check the model's \
+             weighted_step (or its observation probability)"
+        )));
+    }
+    Ok(out)
+}

@@ -6,6 +6,7 @@ use rand::RngExt;
 use crate::error::{Error, Result};
 use crate::planner::bounds::RolloutPolicy;
 use crate::planner::pomcp::{Pomcp, RootBelief};
+use crate::pomdp::model::checked_weighted_step;
 use crate::pomdp::{ParticleBelief, Pomdp};
 use crate::rng::keys::{POMCP_OWN_START as OWN_START, POMCP_REINVIGORATE as REINVIGORATE};
 use crate::rng::{Stream, stream};
@@ -78,16 +79,9 @@ impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> 
                 break;
             }
             let s = &self.previous[rng.random_range(0..self.previous.len())];
-            let Some((next, w)) = model.weighted_step(s, a, obs, &mut rng)? else {
+            let Some((next, w)) = checked_weighted_step(model, s, a, obs, &mut rng)? else {
                 continue;
             };
-            if !(w.is_finite() && w >= 0.0) {
-                return Err(Error::InvalidQuery(format!(
-                    "the model's weighted step from {s:?} with action {a} gave the observation \
-                     {obs:?} the likelihood {w} while POMCP reinvigorated its belief: a \
-                     likelihood must be finite and ≥ 0; check the model's weighted_step"
-                )));
-            }
             if w > 0.0 {
                 found.push((next, w));
             }
