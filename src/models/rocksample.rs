@@ -28,7 +28,7 @@ use rand::RngExt;
 use crate::error::{Error, Result};
 use crate::planner::{BoundCtx, LowerBound};
 use crate::pomdp::{
-    FinitePomdp, Pomdp, Step, Transition, ValuedAction, check_action, weigh_by_obs_prob,
+    FinitePomdp, Pomdp, Step, Transition, ValuedAction, check_action, score_by_obs_prob,
 };
 use crate::rng::Stream;
 
@@ -312,14 +312,14 @@ impl Pomdp for RockSample {
         })
     }
 
-    fn weighted_step(
+    fn scored_step(
         &self,
         s: &RsState,
         a: usize,
         obs: RsObs,
         rng: &mut Stream,
-    ) -> Result<Option<(RsState, f64)>> {
-        weigh_by_obs_prob(self, s, a, obs, rng)
+    ) -> Result<(Step<RsState, RsObs>, f64)> {
+        score_by_obs_prob(self, s, a, obs, rng)
     }
 
     fn initial_belief(&self) -> Vec<(RsState, f64)> {

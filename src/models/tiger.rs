@@ -11,7 +11,7 @@ use rand::RngExt;
 use crate::error::Result;
 use crate::pomdp::{
     ExplicitPomdp, FinitePomdp, JointOutcome, Pomdp, Step, Transition, ValuedAction, check_action,
-    weigh_by_obs_prob,
+    score_by_obs_prob,
 };
 use crate::rng::Stream;
 
@@ -95,14 +95,14 @@ impl Pomdp for Tiger {
         })
     }
 
-    fn weighted_step(
+    fn scored_step(
         &self,
         s: &TigerState,
         a: usize,
         obs: bool,
         rng: &mut Stream,
-    ) -> Result<Option<(TigerState, f64)>> {
-        weigh_by_obs_prob(self, s, a, obs, rng)
+    ) -> Result<(Step<TigerState, bool>, f64)> {
+        score_by_obs_prob(self, s, a, obs, rng)
     }
 
     fn initial_belief(&self) -> Vec<(TigerState, f64)> {

@@ -3,7 +3,7 @@
 //! for exact POMDP solvers).
 
 use crate::error::{Error, Result};
-use crate::pomdp::model::Pomdp;
+use crate::pomdp::model::{Pomdp, Scored};
 use crate::rng::Stream;
 
 /// A [`Pomdp`] whose states can be enumerated: this allows exact Bayes belief updates
@@ -71,6 +71,28 @@ pub fn weigh_by_obs_prob<P: FinitePomdp>(
     }
     let w = model.obs_prob(obs, s, a, &out.next);
     Ok(Some((out.next, w)))
+}
+
+/// [`Pomdp::scored_step`] for a [`FinitePomdp`]: [`Pomdp::step`], and the likelihood
+/// [`FinitePomdp::obs_prob`] of `obs` at its successor (0 for a step that ends the episode).
+///
+/// # Errors
+/// As [`Pomdp::step`].
+#[inline]
+pub fn score_by_obs_prob<P: FinitePomdp>(
+    model: &P,
+    s: &P::State,
+    a: usize,
+    obs: P::Obs,
+    rng: &mut Stream,
+) -> Result<Scored<P::State, P::Obs>> {
+    let out = model.step(s, a, rng)?;
+    let like = if out.terminal {
+        0.0
+    } else {
+        model.obs_prob(obs, s, a, &out.next)
+    };
+    Ok((out, like))
 }
 
 /// One outcome of a transition of a [`FinitePomdp`].

@@ -40,10 +40,13 @@ pub use evaluation::{
     EvalConfig, Evaluation, MAX_EPISODES, MAX_HISTOGRAM_BINS, MAX_RECORD_BYTES, evaluate,
     evaluate_in, evaluate_seeds,
 };
-pub use finite::{ExplicitPomdp, FinitePomdp, JointOutcome, Transition, weigh_by_obs_prob};
+pub use finite::{
+    ExplicitPomdp, FinitePomdp, JointOutcome, Transition, score_by_obs_prob, weigh_by_obs_prob,
+};
 pub use mdp::{MdpSolution, solve_mdp};
 pub use model::{
-    Pomdp, Step, ValuedAction, check_action, draw_weighted, legal_actions_into, legal_in_all,
+    Pomdp, Scored, Step, ValuedAction, check_action, draw_weighted, legal_actions_into,
+    legal_in_all,
 };
 pub use obs::{Continuous, DiscreteObs, ObsKey};
 pub use planning::{PlanInfo, Planner};

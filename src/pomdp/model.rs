@@ -20,6 +20,10 @@ pub struct Step<S, O> {
     pub terminal: bool,
 }
 
+/// What [`Pomdp::scored_step`] returns: a step and the likelihood of a given observation in
+/// it (a plain pair: an implementation may write `(Step<S, O>, f64)`).
+pub type Scored<S, O> = (Step<S, O>, f64);
+
 /// An action together with a value (the C++ code's `ValuedAction`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ValuedAction {
@@ -86,14 +90,39 @@ pub trait Pomdp: Sync {
         rng: &mut Stream,
     ) -> Result<Step<Self::State, Self::Obs>>;
 
+    /// [`step`](Pomdp::step) together with the likelihood of observing `obs` in it: the same
+    /// step (the same draws from `rng`, the same successor, reward and own observation) and
+    /// P(obs | the step), a density for a continuous reading. What planners for continuous
+    /// observations ([`Pomcpow`](crate::planner::Pomcpow)) weigh a successor by, and what the
+    /// default [`weighted_step`](Pomdp::weighted_step) is made of. The likelihood of a step
+    /// that ends the episode is not read.
+    ///
+    /// The default weighs by whether the step's own observation equals `obs` (exact for
+    /// noise-free observations, an unbiased but wasteful estimate for noisy ones, useless for
+    /// continuous ones): a model with a noisy or real-valued sensor overrides it with the
+    /// sensor's probability or density (a [`FinitePomdp`](crate::pomdp::FinitePomdp) with
+    /// [`score_by_obs_prob`](crate::pomdp::score_by_obs_prob)).
+    ///
+    /// # Errors
+    /// As [`step`](Pomdp::step).
+    fn scored_step(
+        &self,
+        s: &Self::State,
+        a: usize,
+        obs: Self::Obs,
+        rng: &mut Stream,
+    ) -> Result<Scored<Self::State, Self::Obs>> {
+        let out = self.step(s, a, rng)?;
+        let like = if out.obs == obs { 1.0 } else { 0.0 };
+        Ok((out, like))
+    }
+
     /// A particle filter's move: steps `s` with `a` and weighs the successor by the likelihood
     /// of having observed `obs` on the way, `Ok(None)` when the step ends the episode.
     ///
-    /// The default weighs by whether the simulated observation equals `obs` (an unbiased
-    /// estimate of P(obs | s, a), exact for noise-free observations, wasteful for noisy ones):
-    /// models that know their observation likelihood override it (a
-    /// [`FinitePomdp`](crate::pomdp::FinitePomdp) with
-    /// [`weigh_by_obs_prob`](crate::pomdp::weigh_by_obs_prob)).
+    /// The default is [`scored_step`](Pomdp::scored_step) without the reward and the step's
+    /// own observation; a model overrides it only when it can weigh a successor more cheaply
+    /// than it can make a whole step.
     ///
     /// # Errors
     /// As [`step`](Pomdp::step).
@@ -104,12 +133,11 @@ pub trait Pomdp: Sync {
         obs: Self::Obs,
         rng: &mut Stream,
     ) -> Result<Option<(Self::State, f64)>> {
-        let out = self.step(s, a, rng)?;
+        let (out, like) = self.scored_step(s, a, obs, rng)?;
         if out.terminal {
             return Ok(None);
         }
-        let w = if out.obs == obs { 1.0 } else { 0.0 };
-        Ok(Some((out.next, w)))
+        Ok(Some((out.next, like)))
     }
 
     /// The initial belief as weighted states (weights need not be normalised).

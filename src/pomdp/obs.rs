@@ -1,6 +1,6 @@
 //! What a POMDP's observation must be: [`ObsKey`], a stable key (for seeding a planner by its
-//! history), which every `Hash` type has; and [`Continuous`], a real-valued reading, which has
-//! one but is neither `Eq` nor `Hash`. The tree planners, which branch on equal observations,
+//! history), which every `Hash` type has; and [`Continuous`], a real-valued reading, hashed by
+//! its bits but not `Eq`. The tree planners, which branch on equal observations,
 //! ask for [`DiscreteObs`] besides.
 
 use std::hash::Hash;
@@ -9,7 +9,7 @@ use crate::rng::stable_hash;
 
 /// A 64-bit key of an observation, the same on every platform and in every run: what
 /// [`PlannerSeeds::PerHistory`](crate::pomdp::PlannerSeeds::PerHistory) derives a history's
-/// seed from. Every `Hash` type has it ([`stable_hash`]); so does [`Continuous`].
+/// seed from. Every `Hash` type has it ([`stable_hash`]), [`Continuous`] included.
 pub trait ObsKey {
     /// The key.
     fn obs_key(&self) -> u64;
@@ -31,12 +31,14 @@ pub trait DiscreteObs: Copy + Eq + Hash {}
 
 impl<T: Copy + Eq + Hash> DiscreteObs for T {}
 
-/// A real-valued observation (a range, a temperature, a GPS coordinate): `Copy` and compared
-/// exactly, keyed by its bits, but neither `Eq` nor `Hash`, so the tree planners refuse it at
-/// compile time. A [`ParticleFilter`](crate::pomdp::ParticleFilter) weighs particles by
-/// [`Pomdp::weighted_step`](crate::pomdp::Pomdp::weighted_step): a model with a continuous
-/// observation implements it with the reading's density (the default tests equality, which a
-/// real reading almost never passes).
+/// A real-valued observation (a range, a temperature, a GPS coordinate): `Copy`, compared
+/// exactly and hashed by its bits (so it has a stable [`ObsKey`]), but not `Eq`, so the tree
+/// planners refuse it at compile time. A [`ParticleFilter`](crate::pomdp::ParticleFilter)
+/// weighs particles by [`Pomdp::weighted_step`](crate::pomdp::Pomdp::weighted_step) and
+/// [`Pomcpow`](crate::planner::Pomcpow) by
+/// [`Pomdp::scored_step`](crate::pomdp::Pomdp::scored_step): a model with a continuous
+/// observation implements `scored_step` with the reading's density (the default tests
+/// equality, which a real reading almost never passes).
 ///
 /// ```
 /// use cardespot::pomdp::{Continuous, ObsKey};
@@ -44,23 +46,27 @@ impl<T: Copy + Eq + Hash> DiscreteObs for T {}
 /// assert_eq!(a, Continuous(1.5));
 /// assert_eq!(a.obs_key(), Continuous(1.5).obs_key());
 /// assert_ne!(a.obs_key(), Continuous(-1.5).obs_key());
+/// assert_eq!(Continuous(0.0).obs_key(), Continuous(-0.0).obs_key());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
 pub struct Continuous<T = f64>(pub T);
 
-impl ObsKey for Continuous<f64> {
+/// The bits of `x`, with −0.0 as 0.0 (they compare equal: one key).
+#[inline]
+fn bits(x: f64) -> u64 {
+    if x == 0.0 { 0 } else { x.to_bits() }
+}
+
+impl Hash for Continuous<f64> {
     #[inline]
-    fn obs_key(&self) -> u64 {
-        // -0.0 and 0.0 compare equal: one key.
-        let x = if self.0 == 0.0 { 0.0 } else { self.0 };
-        stable_hash(&x.to_bits())
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        bits(self.0).hash(state);
     }
 }
 
-impl<const N: usize> ObsKey for Continuous<[f64; N]> {
+impl<const N: usize> Hash for Continuous<[f64; N]> {
     #[inline]
-    fn obs_key(&self) -> u64 {
-        let bits = self.0.map(|x| if x == 0.0 { 0u64 } else { x.to_bits() });
-        stable_hash(&bits)
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.0.map(bits).hash(state);
     }
 }

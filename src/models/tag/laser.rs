@@ -27,7 +27,7 @@ use super::{Floor, Tag, TagShortestPathBound, TagState};
 use crate::error::{Error, Result};
 use crate::planner::{DefaultPolicyLowerBound, LazyRng, RolloutPolicy};
 use crate::pomdp::{
-    FinitePomdp, Pomdp, Step, Transition, ValuedAction, check_action, weigh_by_obs_prob,
+    FinitePomdp, Pomdp, Step, Transition, ValuedAction, check_action, score_by_obs_prob,
 };
 use crate::real::erfc;
 use crate::rng::Stream;
@@ -398,14 +398,14 @@ impl Pomdp for LaserTag {
         })
     }
 
-    fn weighted_step(
+    fn scored_step(
         &self,
         s: &TagState,
         a: usize,
         obs: u64,
         rng: &mut Stream,
-    ) -> Result<Option<(TagState, f64)>> {
-        weigh_by_obs_prob(self, s, a, obs, rng)
+    ) -> Result<(Step<TagState, u64>, f64)> {
+        score_by_obs_prob(self, s, a, obs, rng)
     }
 
     floor_model_items!(pomdp);

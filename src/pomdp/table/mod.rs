@@ -17,7 +17,7 @@ use ahash::AHashMap;
 use crate::error::{Error, Result};
 use crate::pomdp::finite::{ExplicitPomdp, FinitePomdp, JointOutcome, Transition};
 use crate::pomdp::model::{Pomdp, Step, ValuedAction, check_action};
-use crate::pomdp::weigh_by_obs_prob;
+use crate::pomdp::score_by_obs_prob;
 use crate::rng::Stream;
 
 pub(crate) use rows::{Rows, StateIndex};
@@ -372,8 +372,8 @@ where
         })
     }
 
-    fn weighted_step(&self, s: &S, a: usize, obs: Z, rng: &mut Stream) -> Result<Option<(S, f64)>> {
-        weigh_by_obs_prob(self, s, a, obs, rng)
+    fn scored_step(&self, s: &S, a: usize, obs: Z, rng: &mut Stream) -> Result<(Step<S, Z>, f64)> {
+        score_by_obs_prob(self, s, a, obs, rng)
     }
 
     fn initial_belief(&self) -> Vec<(S, f64)> {
