@@ -1,5 +1,5 @@
-//! Online POMDP planners: anytime regularised DESPOT (AR-DESPOT) and POMCP, both behind the
-//! planner-neutral [`Planner`](crate::pomdp::Planner) trait.
+//! Online POMDP planners: anytime regularised DESPOT (AR-DESPOT), POMCP and POMCPOW, all
+//! behind the planner-neutral [`Planner`](crate::pomdp::Planner) trait.
 //!
 //! ## DESPOT
 //!
@@ -37,15 +37,24 @@
 //! actions, rollouts of a [`RolloutPolicy`], tree reuse between steps, and an own particle
 //! belief with reinvigoration ([`RootBelief::Own`]).
 //!
+//! ## POMCPOW
+//!
+//! [`Pomcpow`] is POMCPOW (Sunberg & Kochenderfer, ICAPS 2018) for any observation, a
+//! [`Continuous`](crate::pomdp::Continuous) reading included: progressive widening on
+//! observations (and optionally actions), belief nodes of particles weighted by
+//! [`Pomdp::scored_step`](crate::pomdp::Pomdp::scored_step), rollouts of a
+//! [`RolloutPolicy`].
+//!
 //! ## Rooms
 //!
 //! | room | holds |
 //! |---|---|
 //! | `despot` | [`Despot`]: the tree (arena, backups, blockers), the search (trials, expansion, the root action), inspection of the last tree |
 //! | `pomcp` | [`Pomcp`]: its tree, the search, the root's states |
+//! | `pomcpow` | [`Pomcpow`]: its widening tree of weighted beliefs, the search |
 //! | `bounds` | the bound protocol, the simple bounds, the rollout policies, the default-policy rollout |
 //! | `config` | [`DespotConfig`], [`Budget`] and the planners' limits |
-//! | `scenarios`, `step`, `group` | the scenarios' streams, stepping a node's particles and grouping them by observation |
+//! | `scenarios`, `step`, `group` | the scenarios' streams, a checked (or scored) model step, a one-particle rollout, stepping a node's particles and grouping them by observation |
 //!
 //! [`Error::NonFiniteBound`]: crate::Error::NonFiniteBound
 //! [`Error::NonFiniteReward`]: crate::Error::NonFiniteReward
@@ -56,6 +65,7 @@ mod config;
 mod despot;
 mod group;
 mod pomcp;
+mod pomcpow;
 mod scenarios;
 mod step;
 
@@ -70,3 +80,4 @@ pub use pomcp::{
     Exploration, MAX_OWN_PARTICLES, MAX_REINVIGORATION_STEPS, Pomcp, PomcpConfig, PomcpStats,
     RootBelief,
 };
+pub use pomcpow::{MAX_TREE_PARTICLES, Pomcpow, PomcpowConfig, PomcpowStats, Widening};

@@ -1,11 +1,13 @@
-//! Stepping a node's particles with one action and splitting the survivors by observation:
-//! what a DESPOT expansion and every level of a default-policy rollout do.
+//! Stepping: one checked model step (and one scored for a reading's likelihood), a
+//! one-particle rollout, and a node's particles stepped with one action and split by
+//! observation (what a DESPOT expansion and every level of a default-policy rollout do).
 
 use std::hash::Hash;
 
 use crate::error::{Error, Result};
+use crate::planner::bounds::{LazyRng, RolloutPolicy};
 use crate::planner::group::Grouper;
-use crate::pomdp::{Pomdp, Step};
+use crate::pomdp::{Pomdp, Scored, Step, check_action};
 use crate::rng::Stream;
 
 /// One step of the model, with a non-finite reward turned into [`Error::NonFiniteReward`]
@@ -27,6 +29,74 @@ pub(crate) fn checked_step<P: Pomdp>(
         });
     }
     Ok(out)
+}
+
+/// [`Pomdp::scored_step`] with its reward checked as [`checked_step`] does and, unless the
+/// step ends the episode, its likelihood: NaN, ±∞ or a negative likelihood is an error
+/// naming the observation.
+#[inline]
+pub(crate) fn checked_scored_step<P: Pomdp>(
+    model: &P,
+    s: &P::State,
+    a: usize,
+    obs: P::Obs,
+    rng: &mut Stream,
+    depth: usize,
+) -> Result<Scored<P::State, P::Obs>> {
+    let (out, like) = model.scored_step(s, a, obs, rng)?;
+    if !out.reward.is_finite() {
+        return Err(Error::NonFiniteReward {
+            action: a,
+            depth,
+            reward: out.reward,
+        });
+    }
+    let usable = like.is_finite() && like >= 0.0;
+    if !out.terminal && !usable {
+        return Err(Error::InvalidQuery(format!(
+            "the model's scored step from {s:?} with action {a} gave the observation {obs:?} \
+             the likelihood {like}: a likelihood must be finite and ≥ 0; check the model's \
+             scored_step (its observation density)"
+        )));
+    }
+    Ok((out, like))
+}
+
+/// The discounted return of a rollout of `policy` from `s` at depth `d` to depth `depth`
+/// (one particle; what POMCP and POMCPOW value a new leaf with).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn rollout_return<P: Pomdp, R: RolloutPolicy<P>>(
+    policy: &mut R,
+    model: &P,
+    mut s: P::State,
+    d: usize,
+    depth: usize,
+    mut last_action: Option<usize>,
+    rng: &mut Stream,
+    discount: f64,
+) -> Result<f64> {
+    let mut ret = 0.0;
+    let mut disc = 1.0;
+    for t in d..depth {
+        let a = policy.action(
+            model,
+            std::slice::from_ref(&s),
+            t,
+            last_action,
+            &mut LazyRng::from_rng(rng),
+        )?;
+        check_action(model, a)?;
+        last_action = Some(a);
+        let out = checked_step(model, &s, a, rng, t)?;
+        ret += disc * out.reward;
+        if out.terminal {
+            break;
+        }
+        disc *= discount;
+        s = out.next;
+    }
+    Ok(ret)
 }
 
 /// Reusable scratch for [`step`](Self::step) then [`split_into`](Self::split_into); it

@@ -22,6 +22,9 @@ pub(crate) const POMCP_REINVIGORATE: u64 = 0x52_45_49;
 /// POMCP: the stream that draws an own belief from the one passed (index 0).
 pub(crate) const POMCP_OWN_START: u64 = 0x4f_57_4e;
 
+/// POMCPOW: the stream of simulation *n* (index n).
+pub(crate) const POMCPOW_SIMULATION: u64 = 0x50_4f_57;
+
 /// Simulation: the seed of episode *i* of a run (index i).
 pub(crate) const EPISODE: u64 = 0x45_50_49;
 /// Simulation: the world's initial state of an episode (index 0).
@@ -67,6 +70,7 @@ mod tests {
             POMCP_SIMULATION,
             POMCP_REINVIGORATE,
             POMCP_OWN_START,
+            POMCPOW_SIMULATION,
         ];
         for keys in [&simulation[..], &planners[..]] {
             for (i, a) in keys.iter().enumerate() {

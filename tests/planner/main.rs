@@ -9,4 +9,5 @@ mod despot_props;
 mod despot_tiger;
 mod laser_tag;
 mod pomcp;
+mod pomcpow;
 mod tiger_oracle;

@@ -88,28 +88,44 @@ pub const MAX_OWN_PARTICLES: usize = 10_000_000;
 /// The most model steps one reinvigoration may take, particles × tries per particle (10⁹).
 pub const MAX_REINVIGORATION_STEPS: usize = 1_000_000_000;
 
+/// The settings POMCP and POMCPOW share: a simulation budget, its cap, the depth and c.
+pub(crate) fn validate_search(
+    budget: Budget,
+    max_simulations: Option<u64>,
+    depth: usize,
+    exploration: Exploration,
+) -> Result<(), ConfigError> {
+    budget.validate("simulation")?;
+    if max_simulations == Some(0) {
+        return Err(bad(
+            "max_simulations",
+            "the simulation cap must be at least 1 (or None)".into(),
+        ));
+    }
+    check_depth(depth, "simulation")?;
+    if let Exploration::Fixed(c) = exploration
+        && !(c >= 0.0 && c.is_finite())
+    {
+        return Err(bad(
+            "exploration",
+            format!("the exploration constant c must be finite and ≥ 0, got {c}"),
+        ));
+    }
+    Ok(())
+}
+
 impl PomcpConfig {
     /// Checks every parameter.
     ///
     /// # Errors
     /// [`ConfigError`] naming the first parameter out of its domain.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.budget.validate("simulation")?;
-        if self.max_simulations == Some(0) {
-            return Err(bad(
-                "max_simulations",
-                "the simulation cap must be at least 1 (or None)".into(),
-            ));
-        }
-        check_depth(self.depth, "simulation")?;
-        if let Exploration::Fixed(c) = self.exploration
-            && !(c >= 0.0 && c.is_finite())
-        {
-            return Err(bad(
-                "exploration",
-                format!("the exploration constant c must be finite and ≥ 0, got {c}"),
-            ));
-        }
+        validate_search(
+            self.budget,
+            self.max_simulations,
+            self.depth,
+            self.exploration,
+        )?;
         if let RootBelief::Own {
             particles,
             tries_per_particle,

@@ -42,6 +42,9 @@ pub use config::{
 };
 use tree::Tree;
 
+pub(crate) use config::validate_search;
+pub(crate) use search::check_search_model;
+
 /// What one POMCP search did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]

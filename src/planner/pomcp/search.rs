@@ -5,14 +5,64 @@
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::planner::bounds::{BoundSetup, LazyRng, RolloutPolicy};
+use crate::planner::bounds::{BoundSetup, RolloutPolicy};
 use crate::planner::config::check_actions;
 use crate::planner::pomcp::tree::NONE;
 use crate::planner::pomcp::{Exploration, Pomcp, PomcpStats, RootBelief};
-use crate::planner::step::checked_step;
-use crate::pomdp::{ParticleBelief, Pomdp, check_action, legal_actions_into};
+use crate::planner::step::{checked_step, rollout_return};
+use crate::pomdp::{ParticleBelief, Pomdp, legal_actions_into};
 use crate::rng::keys::POMCP_SIMULATION as SIMULATION;
 use crate::rng::{Stream, stream};
+
+/// Checks `model` for a POMCP or POMCPOW search to `depth` with one-particle rollouts of
+/// `rollout`: its discount, its actions, the rollout policy's preparation; returns the
+/// discount and the UCB1 constant c.
+///
+/// # Errors
+/// [`Error::InvalidConfig`] for a discount outside (0, 1], no actions, or a c the model's
+/// rewards make negative or infinite; the rollout policy's own.
+pub(crate) fn check_search_model<P: Pomdp, R: RolloutPolicy<P>>(
+    model: &P,
+    rollout: &mut R,
+    depth: usize,
+    exploration: Exploration,
+) -> Result<(f64, f64)> {
+    let discount = model.discount();
+    if !(discount > 0.0 && discount <= 1.0) {
+        return Err(Error::InvalidConfig {
+            param: "discount",
+            reason: format!("the model's discount γ must lie in (0, 1], got {discount}"),
+        });
+    }
+    check_actions(model.num_actions())?;
+    // Rollouts run one particle each.
+    rollout.prepare(model, &BoundSetup::new(1, depth, discount))?;
+    let c = exploration_constant(model, exploration)?;
+    Ok((discount, c))
+}
+
+/// The UCB1 constant c of `exploration` for `model` (POMCP's and POMCPOW's).
+///
+/// # Errors
+/// [`Error::InvalidConfig`] when the model's reward range gives a negative or infinite c.
+pub(crate) fn exploration_constant<P: Pomdp>(model: &P, exploration: Exploration) -> Result<f64> {
+    match exploration {
+        Exploration::Fixed(c) => Ok(c),
+        Exploration::FromRewardRange => {
+            let c = model.max_reward() - model.best_worst_action().value;
+            if !(c >= 0.0 && c.is_finite()) {
+                return Err(Error::InvalidConfig {
+                    param: "exploration",
+                    reason: format!(
+                        "the reward range gives c = max_reward − best_worst_action().value = \
+                         {c}; fix the model's reward range or give `Exploration::Fixed(c)`"
+                    ),
+                });
+            }
+            Ok(c)
+        }
+    }
+}
 
 impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> {
     /// Checks `model` against the configuration and the rollout policy (what
@@ -22,40 +72,12 @@ impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> 
     /// # Errors
     /// As [`search`](Self::search)'s [`Error::InvalidConfig`].
     pub(super) fn check_model(&mut self, model: &P) -> Result<(f64, f64)> {
-        let discount = model.discount();
-        if !(discount > 0.0 && discount <= 1.0) {
-            return Err(Error::InvalidConfig {
-                param: "discount",
-                reason: format!("the model's discount γ must lie in (0, 1], got {discount}"),
-            });
-        }
-        let n_actions = model.num_actions();
-        check_actions(n_actions)?;
-        // Rollouts run one particle each.
-        let setup = BoundSetup {
-            scenarios: 1,
-            depth: self.config.depth,
-            discount,
-        };
-        self.rollout.prepare(model, &setup)?;
-        let c = match self.config.exploration {
-            Exploration::Fixed(c) => c,
-            Exploration::FromRewardRange => {
-                let c = model.max_reward() - model.best_worst_action().value;
-                if !(c >= 0.0 && c.is_finite()) {
-                    return Err(Error::InvalidConfig {
-                        param: "exploration",
-                        reason: format!(
-                            "the reward range gives c = max_reward − best_worst_action().value \
-                             = {c}; fix the model's reward range or give \
-                             `Exploration::Fixed(c)`"
-                        ),
-                    });
-                }
-                c
-            }
-        };
-        Ok((discount, c))
+        check_search_model(
+            model,
+            &mut self.rollout,
+            self.config.depth,
+            self.config.exploration,
+        )
     }
 
     /// Searches from `belief` (or the own belief, see [`RootBelief`]) with all randomness
@@ -238,33 +260,23 @@ impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> 
     fn rollout(
         &mut self,
         model: &P,
-        mut s: P::State,
+        s: P::State,
         d: usize,
-        mut last_action: Option<usize>,
+        last_action: Option<usize>,
         rng: &mut Stream,
         discount: f64,
     ) -> Result<f64> {
-        let mut ret = 0.0;
-        let mut disc = 1.0;
-        for depth in d..self.config.depth {
-            let a = self.rollout.action(
-                model,
-                std::slice::from_ref(&s),
-                depth,
-                last_action,
-                &mut LazyRng::from_rng(rng),
-            )?;
-            check_action(model, a)?;
-            last_action = Some(a);
-            let out = checked_step(model, &s, a, rng, depth)?;
-            ret += disc * out.reward;
-            if out.terminal {
-                break;
-            }
-            disc *= discount;
-            s = out.next;
-        }
-        Ok(ret)
+        let depth = self.config.depth;
+        rollout_return(
+            &mut self.rollout,
+            model,
+            s,
+            d,
+            depth,
+            last_action,
+            rng,
+            discount,
+        )
     }
 
     /// The visited legal root action with the largest Q, lowest index on ties; the first

@@ -1,0 +1,320 @@
+//! The search: simulations from root states drawn from the belief, each descending by UCB1
+//! over the (widened) actions and following or opening observation branches by progressive
+//! widening, adding its successor to the weighted belief of every branch it passes; a new
+//! branch is valued by a rollout; returns are backed up as running means.
+
+use std::time::Instant;
+
+use rand::RngExt;
+
+use crate::error::Result;
+use crate::planner::bounds::RolloutPolicy;
+use crate::planner::pomcp::check_search_model;
+use crate::planner::pomcpow::{Pomcpow, PomcpowStats};
+use crate::planner::step::{checked_scored_step, checked_step, rollout_return};
+use crate::pomdp::{ParticleBelief, Pomdp, legal_actions_into};
+use crate::rng::keys::POMCPOW_SIMULATION as SIMULATION;
+use crate::rng::{Stream, stream};
+
+impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
+    /// Checks `model` against the configuration and the rollout policy (what
+    /// [`search`](Self::search) checks first): its discount, its actions and the exploration
+    /// constant c.
+    ///
+    /// # Errors
+    /// As [`search`](Self::search)'s [`Error::InvalidConfig`](crate::Error::InvalidConfig).
+    pub(super) fn check_model(&mut self, model: &P) -> Result<(f64, f64)> {
+        check_search_model(
+            model,
+            &mut self.rollout,
+            self.config.depth,
+            self.config.exploration,
+        )
+    }
+
+    /// Searches from `belief` with all randomness fixed by `seed`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`](crate::Error::InvalidConfig) for a discount outside (0, 1], a model without actions or an
+    /// exploration constant the model's rewards make negative or infinite; model errors,
+    /// [`Error::NonFiniteReward`](crate::Error::NonFiniteReward), and [`Error::InvalidQuery`](crate::Error::InvalidQuery) for a NaN, infinite or
+    /// negative likelihood.
+    pub fn search(
+        &mut self,
+        model: &P,
+        belief: &ParticleBelief<P::State>,
+        seed: u64,
+    ) -> Result<PomcpowStats> {
+        let t0 = Instant::now();
+        let (discount, c) = self.check_model(model)?;
+        let n_actions = model.num_actions();
+        self.cumulative.clear();
+        let mut acc = 0.0;
+        self.cumulative.extend(belief.weights().iter().map(|w| {
+            acc += w;
+            acc
+        }));
+        legal_actions_into(model, belief.states(), &mut self.legal_scratch);
+        self.root_legal.clear();
+        self.root_legal.resize(n_actions, false);
+        for &a in &self.legal_scratch {
+            self.root_legal[a] = true;
+        }
+        self.tree.reset();
+        let cap = self.config.max_simulations.unwrap_or(u64::MAX);
+        let mut sims = 0u64;
+        let mut max_depth = 0;
+        let mut steps = 0u64;
+        let mut stopped = false;
+        while sims < cap && self.config.budget.allows_another(sims, t0.elapsed()) {
+            if self.tree.particles >= self.config.max_particles {
+                stopped = true;
+                break;
+            }
+            let mut rng = stream(seed, SIMULATION, sims);
+            let s = self.draw_root(belief, &mut rng);
+            let (d, n) = self.simulate(model, s, &mut rng, c, discount)?;
+            max_depth = max_depth.max(d);
+            steps += n;
+            sims += 1;
+        }
+        let (action, value) = self.best_root_action();
+        let stats = PomcpowStats {
+            action,
+            simulations: sims,
+            value,
+            belief_nodes: self.tree.nb,
+            action_nodes: self.tree.na,
+            particles: self.tree.particles,
+            max_depth,
+            stopped_at_particle_limit: stopped,
+            model_steps: steps,
+            elapsed: t0.elapsed(),
+        };
+        self.last = Some(stats);
+        Ok(stats)
+    }
+
+    /// A root state drawn from the belief by weight.
+    fn draw_root(&self, belief: &ParticleBelief<P::State>, rng: &mut Stream) -> P::State {
+        let total = self.cumulative.last().copied().unwrap_or(1.0);
+        let u = rng.random::<f64>() * total;
+        let i = self
+            .cumulative
+            .partition_point(|&c| c <= u)
+            .min(belief.len() - 1);
+        belief.states()[i].clone()
+    }
+
+    /// One simulation from root state `s`: the depth of the tree node it stopped at and the
+    /// model steps it took.
+    fn simulate(
+        &mut self,
+        model: &P,
+        mut s: P::State,
+        rng: &mut Stream,
+        c: f64,
+        discount: f64,
+    ) -> Result<(usize, u64)> {
+        let depth = self.config.depth;
+        let widening = self.config.observation_widening;
+        self.path.clear();
+        let mut h = 0u32;
+        let mut d = 0usize;
+        let mut steps = 0u64;
+        let leaf = loop {
+            if d >= depth {
+                break 0.0;
+            }
+            let q = self.select(model, h, &s, d == 0, c, rng);
+            let a = self.tree.a[q as usize].action as usize;
+            let an = &self.tree.a[q as usize];
+            let child = if widening.allows(an.children.len(), an.visits) {
+                // A step of its own; its observation opens a branch or joins an equal one.
+                let mut replay = rng.clone();
+                let out = checked_step(model, &s, a, rng, d)?;
+                steps += 1;
+                if out.terminal {
+                    self.path.push((q, h, out.reward));
+                    break 0.0;
+                }
+                let found = if self.config.merge_equal_observations {
+                    self.tree.find_child(q, out.obs)
+                } else {
+                    None
+                };
+                let child = found.unwrap_or_else(|| {
+                    let c = self.tree.new_belief(Some(out.obs));
+                    self.tree.a[q as usize].children.push(c);
+                    c
+                });
+                self.tree.a[q as usize].generated.push(child);
+                // The same step again, from the same draws, for its reading's likelihood.
+                let (_, like) = checked_scored_step(model, &s, a, out.obs, &mut replay, d)?;
+                steps += 1;
+                self.tree
+                    .push_particle(child, out.next.clone(), out.reward, like);
+                if found.is_none() {
+                    self.path.push((q, h, out.reward));
+                    let depth = self.config.depth;
+                    break rollout_return(
+                        &mut self.rollout,
+                        model,
+                        out.next,
+                        d + 1,
+                        depth,
+                        Some(a),
+                        rng,
+                        discount,
+                    )?;
+                }
+                child
+            } else {
+                // Follow a branch, picked as often as it was generated.
+                let g = &an.generated;
+                let child = g[rng.random_range(0..g.len())];
+                let obs = self.tree.b[child as usize]
+                    .obs
+                    .expect("an observation branch has its observation");
+                let (out, like) = checked_scored_step(model, &s, a, obs, rng, d)?;
+                steps += 1;
+                if out.terminal {
+                    self.path.push((q, h, out.reward));
+                    break 0.0;
+                }
+                self.tree.push_particle(child, out.next, out.reward, like);
+                child
+            };
+            let (next, r) = self.tree.draw_particle(child, rng);
+            self.path.push((q, h, r));
+            s = next;
+            h = child;
+            d += 1;
+        };
+        let mut ret = leaf;
+        for &(q, h, r) in self.path.iter().rev() {
+            ret = r + discount * ret;
+            let an = &mut self.tree.a[q as usize];
+            an.visits += 1;
+            an.value += (ret - an.value) / f64::from(an.visits);
+            self.tree.b[h as usize].visits += 1;
+        }
+        Ok((d, steps))
+    }
+
+    /// The action node to take at belief node `h` (simulated state `s`): first the node's
+    /// actions are widened (all legal ones at once, or one more by action widening), then
+    /// UCB1 over the legal ones, untried first.
+    fn select(
+        &mut self,
+        model: &P,
+        h: u32,
+        s: &P::State,
+        at_root: bool,
+        c: f64,
+        rng: &mut Stream,
+    ) -> u32 {
+        let n_actions = model.num_actions();
+        let legal = |a: usize| {
+            if at_root {
+                self.root_legal[a]
+            } else {
+                model.legal(s, a)
+            }
+        };
+        let node = &self.tree.b[h as usize];
+        match self.config.action_widening {
+            None if node.actions.is_empty() => {
+                for a in 0..n_actions {
+                    self.tree.new_action(h, a);
+                }
+            }
+            None => {}
+            Some(w) if w.allows(node.actions.len(), node.visits) => {
+                // One more action, uniformly among the untried legal ones (all untried ones
+                // when none is legal).
+                let tried = |a: usize| {
+                    node.actions
+                        .iter()
+                        .any(|&q| self.tree.a[q as usize].action as usize == a)
+                };
+                let mut n_legal = (0..n_actions).filter(|&a| !tried(a) && legal(a)).count();
+                let any_legal = n_legal > 0 || (0..n_actions).any(|a| legal(a) && tried(a));
+                if !any_legal {
+                    n_legal = (0..n_actions).filter(|&a| !tried(a)).count();
+                }
+                if n_legal > 0 {
+                    let k = rng.random_range(0..n_legal);
+                    let a = (0..n_actions)
+                        .filter(|&a| !tried(a) && (!any_legal || legal(a)))
+                        .nth(k)
+                        .expect("k counts the untried actions");
+                    self.tree.new_action(h, a);
+                }
+            }
+            Some(_) => {}
+        }
+        let node = &self.tree.b[h as usize];
+        let ln_n = f64::from(node.visits + 1).ln();
+        let best = self.ucb(h, ln_n, c, |a| {
+            if at_root {
+                self.root_legal[a]
+            } else {
+                model.legal(s, a)
+            }
+        });
+        if let Some(q) = best {
+            return q;
+        }
+        // No legal action among the node's: every action is.
+        self.ucb(h, ln_n, c, |_| true)
+            .expect("a belief node has at least one action")
+    }
+
+    /// The action node of `h` whose action `allowed` admits with the largest UCB1 score (an
+    /// untried one at once).
+    #[inline]
+    fn ucb(&self, h: u32, ln_n: f64, c: f64, allowed: impl Fn(usize) -> bool) -> Option<u32> {
+        let mut best = None;
+        let mut best_ub = f64::NEG_INFINITY;
+        for &q in &self.tree.b[h as usize].actions {
+            let an = &self.tree.a[q as usize];
+            if !allowed(an.action as usize) {
+                continue;
+            }
+            if an.visits == 0 {
+                return Some(q);
+            }
+            let ub = an.value + c * (ln_n / f64::from(an.visits)).sqrt();
+            if ub > best_ub {
+                best_ub = ub;
+                best = Some(q);
+            }
+        }
+        best
+    }
+
+    /// The visited legal root action with the largest Q, lowest index on ties; the first
+    /// legal action if none was visited.
+    fn best_root_action(&self) -> (usize, f64) {
+        let mut best: Option<(usize, f64)> = None;
+        for &q in &self.tree.b[0].actions {
+            let an = &self.tree.a[q as usize];
+            let a = an.action as usize;
+            if an.visits == 0 || !self.root_legal[a] {
+                continue;
+            }
+            let better = match best {
+                None => true,
+                Some((b, v)) => an.value > v || (an.value == v && a < b),
+            };
+            if better {
+                best = Some((a, an.value));
+            }
+        }
+        best.unwrap_or_else(|| {
+            let a = self.root_legal.iter().position(|&l| l).unwrap_or(0);
+            (a, f64::NAN)
+        })
+    }
+}
