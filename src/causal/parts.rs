@@ -3,11 +3,12 @@
 //! traits the bridge reads the parts through. Users never name these; the builder's methods
 //! produce them, and the compiler's notes name what is missing.
 
+use std::any::Any;
 use std::fmt::Debug;
 use std::hash::Hash;
 use std::marker::PhantomData;
 
-use crate::value::SiteValue;
+use crate::pomdp::Continuous;
 
 /// Every part of a causal problem that is a type of its own: the step, the observation, the
 /// reward, the terminal rule and the two planner hooks.
@@ -130,34 +131,91 @@ pub struct RewardSite {
 #[derive(Clone, Copy, Debug)]
 pub struct TerminalWith<G>(pub(crate) G);
 
-/// What the value of an observation site must be: a site value that planners can group
-/// particles by (equal readings share a branch of the tree). Implemented for every type that
-/// qualifies; it exists so that
-/// [`CausalProblem::observation`](crate::causal::CausalProblem::observation) refuses any other
-/// type where it is named.
+/// What a causal problem's observation can be, and how it is read from its site: a discrete
+/// value that planners group particles by (every `Copy + Eq + Hash + Debug` type: a `bool`, an
+/// integer, a `#[derive(Category)]` enum, a `#[derive(SiteValue)]` struct of those), or a
+/// real-valued reading weighed by its site's density ([`Continuous`] of an `f64` site, and
+/// with the `nalgebra` feature `Continuous<[f64; N]>` of an `SVector<f64, N>` site).
+///
+/// A discrete observation serves every back-end and planner; a continuous one serves the
+/// sampled back-end ([`PomdpBuilder::sampled`](crate::causal::PomdpBuilder::sampled)), the
+/// particle filter and [`Pomcpow`](crate::planner::Pomcpow), and the tree planners and the
+/// tabulated back-end refuse it at compile time. Implemented for every type that qualifies.
 #[diagnostic::on_unimplemented(
     message = "`{Self}` cannot be the value of an observation site",
-    label = "planners group particles by equal observations",
-    note = "an observation site's values must be `SiteValue + Copy + Eq + Hash + Debug`: a \
-            `bool`, an integer (`u8`–`u32`, `usize`, `i8`–`i64`), a `#[derive(Category)]` enum or a \
-            `#[derive(SiteValue)]` struct of those; not `f64`, whose readings planners could not \
-            group: discretise a continuous reading in the model and observe that site"
+    label = "not a discrete value nor a `Continuous` reading",
+    note = "an observation must be `Copy + Eq + Hash + Debug` (a `bool`, an integer, a \
+            `#[derive(Category)]` enum, a `#[derive(SiteValue)]` struct of those), or a \
+            real-valued reading: name an `f64` site as `.observation::<Continuous>(\"z\")`"
 )]
-pub trait ObservationValue: SiteValue + Copy + Eq + Hash + Debug + Send + Sync + 'static {}
+pub trait ObservationValue: Copy + PartialEq + Hash + Debug + Send + Sync + 'static {
+    /// The name of the site value type it is read from, for error messages.
+    const SITE_TYPE: &'static str;
+    /// The observation a site's value `v` shows; `None` when `v` is of another type.
+    fn from_site<V: 'static>(v: &V) -> Option<Self>;
+    /// The site value of type `V` that shows this observation; `None` when the site's values
+    /// are of another type.
+    fn to_site<V: Clone + 'static>(&self) -> Option<V>;
+}
 
-impl<Z: SiteValue + Copy + Eq + Hash + Debug + Send + Sync + 'static> ObservationValue for Z {}
+/// A value of type `T` as a value of type `V`, when they are the same type (the check is a
+/// constant after monomorphisation).
+#[inline(always)]
+fn same<T: 'static, V: Clone + 'static>(t: &T) -> Option<V> {
+    (t as &dyn Any).downcast_ref::<V>().cloned()
+}
+
+impl<Z: Copy + Eq + Hash + Debug + Send + Sync + 'static> ObservationValue for Z {
+    const SITE_TYPE: &'static str = "the observation's own type";
+    #[inline(always)]
+    fn from_site<V: 'static>(v: &V) -> Option<Z> {
+        (v as &dyn Any).downcast_ref::<Z>().copied()
+    }
+    #[inline(always)]
+    fn to_site<V: Clone + 'static>(&self) -> Option<V> {
+        same(self)
+    }
+}
+
+impl ObservationValue for Continuous<f64> {
+    const SITE_TYPE: &'static str = "f64";
+    #[inline(always)]
+    fn from_site<V: 'static>(v: &V) -> Option<Self> {
+        (v as &dyn Any)
+            .downcast_ref::<f64>()
+            .map(|x| Continuous(*x))
+    }
+    #[inline(always)]
+    fn to_site<V: Clone + 'static>(&self) -> Option<V> {
+        same(&self.0)
+    }
+}
+
+#[cfg(feature = "nalgebra")]
+impl<const N: usize> ObservationValue for Continuous<[f64; N]> {
+    const SITE_TYPE: &'static str = "SVector<f64, N>";
+    #[inline(always)]
+    fn from_site<V: 'static>(v: &V) -> Option<Self> {
+        (v as &dyn Any)
+            .downcast_ref::<nalgebra::SVector<f64, N>>()
+            .map(|x| Continuous((*x).into()))
+    }
+    #[inline(always)]
+    fn to_site<V: Clone + 'static>(&self) -> Option<V> {
+        same(&nalgebra::SVector::<f64, N>::from(self.0))
+    }
+}
 
 /// How a problem's observation is made.
 #[diagnostic::on_unimplemented(
     message = "`{Self}` is not an observation of this causal problem",
-    note = "give one with `.observe(|s, a, next| ...)` (a computation) or \
-            `.observation::<Z>(\"z\")` (a site of the step); an observation's type must be \
-            `Copy + Eq + Hash + Debug` (a `#[derive(Category)]` enum, an integer, a bool, a pair \
-            of integers: not `f64`, whose readings planners could not group)"
+    note = "give one with `.observe(|s, a, next| ...)` (a computation, `Copy + Eq + Hash + \
+            Debug`) or `.observation::<Z>(\"z\")` (a site of the step: a discrete value, or \
+            `Continuous` for an `f64` site)"
 )]
 pub trait Observation<S, A>: Clone + Sync {
     /// The observation's type.
-    type Obs: Copy + Eq + Hash + Debug + Send + Sync + 'static;
+    type Obs: ObservationValue;
     /// The site whose value is the observation, if it is a site.
     fn site(&self) -> Option<&str>;
     /// The observation of a step from `s` with `a` to `next`, given the site's captured value.
@@ -179,10 +237,7 @@ where
     }
 }
 
-impl<S, A, Z> Observation<S, A> for ObservationSite<Z>
-where
-    Z: SiteValue + Copy + Eq + Hash + Debug + Send + Sync + 'static,
-{
+impl<S, A, Z: ObservationValue> Observation<S, A> for ObservationSite<Z> {
     type Obs = Z;
     fn site(&self) -> Option<&str> {
         Some(&self.name)

@@ -12,6 +12,7 @@
 use std::any::Any;
 
 use crate::causal::core::Outcome;
+use crate::causal::parts::ObservationValue;
 use crate::causal::sites::Sites;
 use crate::causal::step::Spec;
 use crate::dist::Distribution;
@@ -63,8 +64,9 @@ impl<A: Copy> ActionMode<A> {
 #[derive(Clone, Debug)]
 pub(crate) struct RunOutcome<S, Z, A> {
     pub(crate) next: S,
-    /// The observation (`None` when it was given, to be weighed).
-    pub(crate) obs: Option<Z>,
+    /// The observation the run showed (when one was given to be weighed, `ll_obs` scores
+    /// it).
+    pub(crate) obs: Z,
     pub(crate) reward: f64,
     pub(crate) terminal: bool,
     /// The action site's value when it was left to the reflex.
@@ -106,6 +108,18 @@ fn own_intervention(addr: Addr) -> Error {
              action (do(A = a)) itself; drop the step's own intervention on it"
         ),
     }
+}
+
+/// The observation site's distribution scored a reading NaN or +∞ (a density without a
+/// finite value there): no weight can be formed from it.
+#[cold]
+#[inline(never)]
+fn bad_likelihood(addr: Addr, z: &dyn std::fmt::Debug, ll: f64) -> Error {
+    Error::InvalidQuery(format!(
+        "the observation site `{addr}` gives the reading {z:?} the log-likelihood {ll}: a \
+         reading's likelihood must be finite; give the site a distribution with a finite \
+         density there (a positive scale, not a point mass for a real-valued reading)"
+    ))
 }
 
 #[cold]
@@ -159,7 +173,7 @@ struct StepCapture<'a, A, Z> {
 impl<'a, A, Z> StepCapture<'a, A, Z>
 where
     A: SiteValue + Copy,
-    Z: Copy + 'static,
+    Z: ObservationValue,
 {
     #[inline(always)]
     fn new(sites: &'a Sites, mode: ActionMode<A>, obs_given: Option<Z>) -> Self {
@@ -264,11 +278,28 @@ where
             },
             Role::Observation => {
                 let expected = short_type_name(std::any::type_name::<Z>());
+                let Some(v) = msg.received() else {
+                    return Err(wrong_type(
+                        "the causal bridge (observation)",
+                        msg.addr,
+                        D::Value::TYPE_NAME,
+                        expected,
+                    ));
+                };
+                self.obs = Z::from_site(v);
+                if self.obs.is_none() {
+                    return Err(wrong_type(
+                        "the causal bridge (observation)",
+                        msg.addr,
+                        D::Value::TYPE_NAME,
+                        expected,
+                    ));
+                }
                 if let Some(z) = &self.obs_given {
-                    // A particle filter's weight: the likelihood of the given observation at
-                    // this run's parents. The run itself went on with the site drawn as usual
-                    // (nothing in the step depends on it), so it stays a draw of the step.
-                    let Some(v) = cast::<Z, D::Value>(z) else {
+                    // A weight: the likelihood of the given observation at this run's
+                    // parents. The run itself went on with the site drawn as usual (nothing
+                    // in the step depends on it), so it stays a draw of the step.
+                    let Some(given) = z.to_site::<D::Value>() else {
                         return Err(wrong_type(
                             "the causal bridge (observation)",
                             msg.addr,
@@ -276,19 +307,12 @@ where
                             expected,
                         ));
                     };
-                    self.ll_obs = msg.dist.log_prob(&v);
-                    return Ok(());
+                    self.ll_obs = msg.dist.log_prob(&given);
+                    if self.ll_obs.is_nan() || self.ll_obs == f64::INFINITY {
+                        return Err(bad_likelihood(msg.addr, z, self.ll_obs));
+                    }
                 }
-                self.obs = msg.received().and_then(cast::<D::Value, Z>);
-                match self.obs {
-                    Some(_) => Ok(()),
-                    None => Err(wrong_type(
-                        "the causal bridge (observation)",
-                        msg.addr,
-                        D::Value::TYPE_NAME,
-                        expected,
-                    )),
-                }
+                Ok(())
             }
             Role::Reward => {
                 self.reward = msg.received().and_then(cast::<D::Value, f64>);
@@ -358,7 +382,7 @@ struct StepHandler<'c, 'a, A, Z, H> {
 impl<A, Z, H> Handler<f64> for StepHandler<'_, '_, A, Z, H>
 where
     A: SiteValue + Copy,
-    Z: Copy + 'static,
+    Z: ObservationValue,
     H: Handler<f64>,
 {
     #[inline(always)]
@@ -383,7 +407,7 @@ impl<M, A, Z> World<f64> for StepWorld<'_, '_, '_, M, A, Z>
 where
     M: Model<f64>,
     A: SiteValue + Copy,
-    Z: Copy + 'static,
+    Z: ObservationValue,
 {
     type Output = M::Output;
 
@@ -419,13 +443,9 @@ fn finish<P: Spec>(
         Error::InvalidQuery("the reward site produced no value in this run".into())
     })?;
     let terminal = problem.is_terminal(&next);
-    let obs = if cap.obs_given.is_some() {
-        None
-    } else {
-        Some(problem.observation(s, a, &next, cap.obs).ok_or_else(|| {
-            Error::InvalidQuery("the observation site produced no value in this run".into())
-        })?)
-    };
+    let obs = problem.observation(s, a, &next, cap.obs).ok_or_else(|| {
+        Error::InvalidQuery("the observation site produced no value in this run".into())
+    })?;
     Ok(RunOutcome {
         next,
         obs,
@@ -512,12 +532,9 @@ impl<P: Spec> Model<f64> for StepModel<'_, P> {
 
     fn run<H: Handler<f64>>(&self, handler: &mut H) -> Result<Self::Output> {
         let ran = run_query(self.problem, self.sites, self.s, self.query, None, handler)?;
-        let obs = ran
-            .obs
-            .ok_or_else(|| Error::InvalidQuery("the step produced no observation".into()))?;
         Ok(TableOutcome {
             next: ran.next,
-            obs,
+            obs: ran.obs,
             reward: ran.reward,
         })
     }

@@ -12,7 +12,7 @@ use crate::causal::semantics::{Reading, Semantics};
 use crate::causal::step::Spec;
 use crate::effects::base::survived;
 use crate::error::{Error, Result};
-use crate::pomdp::{Pomdp, Step, ValuedAction, check_action, draw_weighted};
+use crate::pomdp::{Pomdp, Scored, Step, ValuedAction, check_action, draw_weighted};
 use crate::rng::keys::{CAUSAL_PROBE, CAUSAL_REFLEXES};
 use crate::rng::{Stream, stream};
 
@@ -104,7 +104,7 @@ impl<P: Spec, Sem: Semantics> SampledPomdp<P, Sem> {
             let q = Query::Set(model.bridge.action(a)?);
             if let Some((ran, _)) = survived(model.bridge.sample(s0, q, None, &mut rng))? {
                 model.check_reward(s0, ran.reward, a)?;
-                model.placeholder = model.placeholder.or(ran.obs);
+                model.placeholder = model.placeholder.or(Some(ran.obs));
             }
         }
         Ok(model)
@@ -219,26 +219,86 @@ impl<P: Spec, Sem: Semantics> SampledPomdp<P, Sem> {
         ))
     }
 
-    /// The weight of an observation on a run: its site's likelihood, or whether the computed
-    /// observation equals it.
-    fn obs_weight(ran: &Outcome<P>, obs: &P::Obs) -> f64 {
-        match ran.obs {
-            // The observation was computed (it is not a site): compare.
-            Some(z) => {
-                if z == *obs {
-                    1.0
-                } else {
-                    0.0
-                }
-            }
-            None => ran.ll_obs.exp(),
+    /// The weight of an observation on a run: its site's likelihood (scored in the run), or
+    /// whether the computed observation equals it.
+    #[inline]
+    fn obs_weight(&self, ran: &Outcome<P>, obs: &P::Obs) -> f64 {
+        if self.bridge.sites.observation.is_some() {
+            ran.ll_obs.exp()
+        } else if ran.obs == *obs {
+            1.0
+        } else {
+            0.0
         }
     }
 
     /// The planner observation of a step that showed `z` and left the reflex `felt`.
-    fn obs(&self, z: Option<P::Obs>, felt: Option<P::Action>) -> Result<ObsOf<P, Sem>> {
-        Sem::obs(z, felt)
+    fn obs(&self, z: P::Obs, felt: Option<P::Action>) -> Result<ObsOf<P, Sem>> {
+        Sem::obs(Some(z), felt)
             .ok_or_else(|| Error::InvalidQuery("the step produced no observation".into()))
+    }
+
+    /// A step from `x` with action `a`, and the likelihood of `scored` in it (1 when none is
+    /// given).
+    #[inline(always)]
+    fn step_scoring(
+        &self,
+        x: &StateOf<P, Sem>,
+        a: usize,
+        scored: Option<&ObsOf<P, Sem>>,
+        rng: &mut Stream,
+    ) -> Result<Scored<StateOf<P, Sem>, ObsOf<P, Sem>>> {
+        check_action(self, a)?;
+        let s = Sem::base(x);
+        let Some(q) = Sem::query(x, self.bridge.action(a)?) else {
+            return Err(Error::InvalidQuery(format!(
+                "the counterfactual state {s:?} has no reflex: only terminal states lack one"
+            )));
+        };
+        let (z_given, felt_given) = scored.map_or((None, None), Sem::split);
+        let given = self.bridge.sites.observation.and(z_given);
+        let Some(ran) = self.accepted(s, q, given, rng)? else {
+            // Never taken by the reflex here: no data, so the episode ends at the worst.
+            let obs = Sem::obs(self.placeholder, None).ok_or_else(|| {
+                Error::InvalidQuery(
+                    "no run of the step from the first start state succeeded when the model \
+                     was built, so there is no observation to report"
+                        .into(),
+                )
+            })?;
+            let step = Step {
+                next: Sem::state(s.clone(), None),
+                reward: self.min_reward,
+                obs,
+                terminal: true,
+            };
+            return Ok((step, 0.0));
+        };
+        self.check_reward(s, ran.reward, a)?;
+        let felt = if Sem::FEELS && !ran.terminal {
+            self.draw_reflex(&ran.next, rng)?
+        } else {
+            None
+        };
+        let mut like = match z_given {
+            Some(z) => self.obs_weight(&ran, &z),
+            // A reading was asked for and none was given: a step always shows one.
+            None if scored.is_some() => 0.0,
+            None => 1.0,
+        };
+        if scored.is_some() && Sem::FEELS && !ran.terminal {
+            like *= match felt_given {
+                Some(r) => self.reflex_likelihood(&ran.next, r, rng)?,
+                None => 0.0,
+            };
+        }
+        let step = Step {
+            obs: self.obs(ran.obs, felt)?,
+            next: Sem::state(ran.next, felt),
+            reward: ran.reward,
+            terminal: ran.terminal,
+        };
+        Ok((step, like))
     }
 
     /// Draws the reflex felt at `s`: the action site's value in an accepted unintervened run.
@@ -283,41 +343,20 @@ impl<P: Spec, Sem: Semantics> Pomdp for SampledPomdp<P, Sem> {
         a: usize,
         rng: &mut Stream,
     ) -> Result<Step<Self::State, Self::Obs>> {
-        check_action(self, a)?;
-        let s = Sem::base(x);
-        let Some(q) = Sem::query(x, self.bridge.action(a)?) else {
-            return Err(Error::InvalidQuery(format!(
-                "the counterfactual state {s:?} has no reflex: only terminal states lack one"
-            )));
-        };
-        let Some(ran) = self.accepted(s, q, None, rng)? else {
-            // Never taken by the reflex here: no data, so the episode ends at the worst.
-            let obs = Sem::obs(self.placeholder, None).ok_or_else(|| {
-                Error::InvalidQuery(
-                    "no run of the step from the first start state succeeded when the model \
-                     was built, so there is no observation to report"
-                        .into(),
-                )
-            })?;
-            return Ok(Step {
-                next: Sem::state(s.clone(), None),
-                reward: self.min_reward,
-                obs,
-                terminal: true,
-            });
-        };
-        self.check_reward(s, ran.reward, a)?;
-        let felt = if Sem::FEELS && !ran.terminal {
-            self.draw_reflex(&ran.next, rng)?
-        } else {
-            None
-        };
-        Ok(Step {
-            obs: self.obs(ran.obs, felt)?,
-            next: Sem::state(ran.next, felt),
-            reward: ran.reward,
-            terminal: ran.terminal,
-        })
+        Ok(self.step_scoring(x, a, None, rng)?.0)
+    }
+
+    /// The step of [`step`](Pomdp::step) (the same draws), and the likelihood of `obs` in it:
+    /// the observation site's density at the reading, and under counterfactual semantics an
+    /// unbiased estimate of the felt reflex's probability (drawn after the step's own draws).
+    fn scored_step(
+        &self,
+        x: &Self::State,
+        a: usize,
+        obs: Self::Obs,
+        rng: &mut Stream,
+    ) -> Result<(Step<Self::State, Self::Obs>, f64)> {
+        self.step_scoring(x, a, Some(&obs), rng)
     }
 
     fn weighted_step(
@@ -343,7 +382,7 @@ impl<P: Spec, Sem: Semantics> Pomdp for SampledPomdp<P, Sem> {
         if ran.terminal {
             return Ok(None);
         }
-        let mut w = Self::obs_weight(&ran, &z);
+        let mut w = self.obs_weight(&ran, &z);
         if let Some(r) = felt {
             w *= self.reflex_likelihood(&ran.next, r, rng)?;
         }

@@ -29,6 +29,11 @@ impl<T: Clone + Debug + Send + Sync + 'static> StateBound for T {}
 pub trait ValueBound: Copy + Eq + Hash + Debug + Send + Sync + 'static {}
 impl<T: Copy + Eq + Hash + Debug + Send + Sync + 'static> ValueBound for T {}
 
+/// What an observation must be to sit in a planner's observation: a discrete value or a
+/// [`Continuous`](crate::pomdp::Continuous) reading (hashed, not necessarily `Eq`).
+pub trait ObsBound: Copy + PartialEq + Hash + Debug + Send + Sync + 'static {}
+impl<T: Copy + PartialEq + Hash + Debug + Send + Sync + 'static> ObsBound for T {}
+
 /// The part of a [`Semantics`] the back-ends read (crate-private: the three semantics are the
 /// crate's).
 pub trait Reading {
@@ -39,7 +44,7 @@ pub trait Reading {
     /// The planner's state over the problem's states `S` and actions `A`.
     type State<S: StateBound, A: ValueBound>: StateBound;
     /// The planner's observation over the problem's observations `Z` and actions `A`.
-    type Obs<Z: ValueBound, A: ValueBound>: ValueBound;
+    type Obs<Z: ObsBound, A: ValueBound>: ObsBound;
 
     /// The run of the step that predicts action `a` from `x` (`None`: no step goes on from
     /// `x`, a counterfactual state without a reflex).
@@ -52,11 +57,11 @@ pub trait Reading {
     fn state<S: StateBound, A: ValueBound>(s: S, felt: Option<A>) -> Self::State<S, A>;
     /// The observation of a step that showed `z` and left the reflex `felt`; `None` when the
     /// semantics needs an observation and `z` is none.
-    fn obs<Z: ValueBound, A: ValueBound>(z: Option<Z>, felt: Option<A>) -> Option<Self::Obs<Z, A>>;
+    fn obs<Z: ObsBound, A: ValueBound>(z: Option<Z>, felt: Option<A>) -> Option<Self::Obs<Z, A>>;
     /// An observation's reading and reflex.
-    fn split<Z: ValueBound, A: ValueBound>(o: &Self::Obs<Z, A>) -> (Option<Z>, Option<A>);
+    fn split<Z: ObsBound, A: ValueBound>(o: &Self::Obs<Z, A>) -> (Option<Z>, Option<A>);
     /// What the planner observes of the start state `x` before its first action.
-    fn initial_obs<S: StateBound, Z: ValueBound, A: ValueBound>(
+    fn initial_obs<S: StateBound, Z: ObsBound, A: ValueBound>(
         x: &Self::State<S, A>,
     ) -> Option<Self::Obs<Z, A>>;
 }
@@ -99,7 +104,7 @@ macro_rules! markov_reading {
         impl Reading for $sem {
             const FEELS: bool = false;
             type State<S: StateBound, A: ValueBound> = S;
-            type Obs<Z: ValueBound, A: ValueBound> = Z;
+            type Obs<Z: ObsBound, A: ValueBound> = Z;
 
             #[inline(always)]
             fn query<S: StateBound, A: ValueBound>(_x: &S, a: A) -> Option<Query<A>> {
@@ -118,15 +123,15 @@ macro_rules! markov_reading {
                 s
             }
             #[inline(always)]
-            fn obs<Z: ValueBound, A: ValueBound>(z: Option<Z>, _felt: Option<A>) -> Option<Z> {
+            fn obs<Z: ObsBound, A: ValueBound>(z: Option<Z>, _felt: Option<A>) -> Option<Z> {
                 z
             }
             #[inline(always)]
-            fn split<Z: ValueBound, A: ValueBound>(o: &Z) -> (Option<Z>, Option<A>) {
+            fn split<Z: ObsBound, A: ValueBound>(o: &Z) -> (Option<Z>, Option<A>) {
                 (Some(*o), None)
             }
             #[inline(always)]
-            fn initial_obs<S: StateBound, Z: ValueBound, A: ValueBound>(_x: &S) -> Option<Z> {
+            fn initial_obs<S: StateBound, Z: ObsBound, A: ValueBound>(_x: &S) -> Option<Z> {
                 None
             }
         }
@@ -139,7 +144,7 @@ markov_reading!(Observational, Query::Condition);
 impl Reading for Counterfactual {
     const FEELS: bool = true;
     type State<S: StateBound, A: ValueBound> = ReflexState<S, A>;
-    type Obs<Z: ValueBound, A: ValueBound> = ReflexObs<Z, A>;
+    type Obs<Z: ObsBound, A: ValueBound> = ReflexObs<Z, A>;
 
     #[inline(always)]
     fn query<S: StateBound, A: ValueBound>(x: &ReflexState<S, A>, a: A) -> Option<Query<A>> {
@@ -161,18 +166,18 @@ impl Reading for Counterfactual {
         }
     }
     #[inline(always)]
-    fn obs<Z: ValueBound, A: ValueBound>(z: Option<Z>, felt: Option<A>) -> Option<ReflexObs<Z, A>> {
+    fn obs<Z: ObsBound, A: ValueBound>(z: Option<Z>, felt: Option<A>) -> Option<ReflexObs<Z, A>> {
         Some(ReflexObs {
             obs: z,
             reflex: felt,
         })
     }
     #[inline(always)]
-    fn split<Z: ValueBound, A: ValueBound>(o: &ReflexObs<Z, A>) -> (Option<Z>, Option<A>) {
+    fn split<Z: ObsBound, A: ValueBound>(o: &ReflexObs<Z, A>) -> (Option<Z>, Option<A>) {
         (o.obs, o.reflex)
     }
     #[inline(always)]
-    fn initial_obs<S: StateBound, Z: ValueBound, A: ValueBound>(
+    fn initial_obs<S: StateBound, Z: ObsBound, A: ValueBound>(
         x: &ReflexState<S, A>,
     ) -> Option<ReflexObs<Z, A>> {
         Some(ReflexObs {

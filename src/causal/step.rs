@@ -55,7 +55,7 @@ pub trait Spec: Clone + Sync {
     /// The action type.
     type Action: Category + Eq + Hash + Debug + Send + Sync;
     /// The observation type.
-    type Obs: Copy + Eq + Hash + Debug + Send + Sync + 'static;
+    type Obs: crate::causal::parts::ObservationValue;
     /// The one-step SCM.
     type Model: Model<f64, Output = Self::State>;
 

@@ -3,6 +3,7 @@
 //! models, the ward, the windy crossing and a robot docking by sonar.
 
 mod bridge;
+mod continuous_sonar;
 mod crossing;
 mod docking;
 mod semantics;

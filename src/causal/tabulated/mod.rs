@@ -189,6 +189,7 @@ where
 impl<P: Spec, Sem> TabulatedPomdp<P, Sem>
 where
     P::State: Eq + Hash,
+    P::Obs: Eq,
 {
     /// The problem.
     pub fn problem(&self) -> &P {
@@ -385,6 +386,7 @@ where
 impl<P: Spec> TabulatedPomdp<P, Counterfactual>
 where
     P::State: Eq + Hash,
+    P::Obs: Eq,
 {
     /// P(reflex | s): the distribution of the reflex the agent feels at `s`.
     ///

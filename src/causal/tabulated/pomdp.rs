@@ -4,13 +4,13 @@
 
 use std::hash::Hash;
 
-use crate::causal::semantics::Semantics;
+use crate::causal::semantics::{Reading, Semantics};
 use crate::causal::step::Spec;
 use crate::causal::tabulated::TabulatedPomdp;
 use crate::error::{Error, Result};
 use crate::pomdp::{
     ExplicitPomdp, FinitePomdp, JointOutcome, Pomdp, Step, Transition, ValuedAction, check_action,
-    weigh_by_obs_prob,
+    score_by_obs_prob,
 };
 use crate::rng::Stream;
 use crate::value::Category;
@@ -28,6 +28,7 @@ where
     P::State: Eq + Hash + Ord,
     P::Obs: Ord,
     Sem: Semantics,
+    <Sem as Reading>::Obs<P::Obs, P::Action>: Eq,
 {
     /// How many rows of actions each state has: one per reflex it may feel, or one.
     #[inline]
@@ -77,6 +78,7 @@ where
     P::State: Eq + Hash + Ord,
     P::Obs: Ord,
     Sem: Semantics,
+    <Sem as Reading>::Obs<P::Obs, P::Action>: Eq,
 {
     type State = StateOf<P, Sem>;
     type Obs = ObsOf<P, Sem>;
@@ -120,14 +122,14 @@ where
         })
     }
 
-    fn weighted_step(
+    fn scored_step(
         &self,
         x: &Self::State,
         a: usize,
         obs: Self::Obs,
         rng: &mut Stream,
-    ) -> Result<Option<(Self::State, f64)>> {
-        weigh_by_obs_prob(self, x, a, obs, rng)
+    ) -> Result<(Step<Self::State, Self::Obs>, f64)> {
+        score_by_obs_prob(self, x, a, obs, rng)
     }
 
     fn initial_belief(&self) -> Vec<(Self::State, f64)> {
@@ -181,6 +183,7 @@ where
     P::State: Eq + Hash + Ord,
     P::Obs: Ord,
     Sem: Semantics,
+    <Sem as Reading>::Obs<P::Obs, P::Action>: Eq,
 {
     fn num_states(&self) -> usize {
         self.states.len() * self.slots()
@@ -269,6 +272,7 @@ where
     P::State: Eq + Hash + Ord,
     P::Obs: Ord,
     Sem: Semantics,
+    <Sem as Reading>::Obs<P::Obs, P::Action>: Eq,
 {
     fn outcomes(
         &self,
