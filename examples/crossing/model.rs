@@ -7,11 +7,14 @@
 //! stays with probability 0.85 from one step to the next and starts with probability 0.02 —
 //! pushes the robot 0.6 m south per step over the windy flats (0.5 ≤ x ≤ 3.5, y < 3). It is a
 //! confounder: the robot's reactive controller hurries east in a gust, so in logged behaviour
-//! "east" goes with being blown into the river. The robot knows its pose only through a GPS that
-//! reports its 0.5 m cell, often one cell off.
+//! "east" goes with being blown into the river. The robot knows its pose only through a GPS: one
+//! that reports its 0.5 m cell, often one cell off (for the discrete planners), or the raw one,
+//! the pose plus Gaussian noise (`crossing_problem_raw`, a real-valued 2-D reading).
 
 use cardespot::causal::{CausalProblem, CausalStep};
-use cardespot::dist::Distribution;
+use cardespot::dist::{Distribution, MultivariateNormal};
+use cardespot::nalgebra::{SMatrix, SVector};
+use cardespot::pomdp::Continuous;
 use cardespot::prelude::*;
 use cardespot::rand::RngExt;
 
@@ -205,6 +208,14 @@ impl Crossing {
         }
     }
 
+    /// The raw GPS at a pose: the pose plus N(0, 0.2²) noise on each axis, independently.
+    pub(crate) fn raw_gps(&self, s: &Robot) -> Result<MultivariateNormal<2>> {
+        Ok(MultivariateNormal::new(
+            SVector::<f64, 2>::new(s.x, s.y),
+            SMatrix::<f64, 2, 2>::identity() * (GPS_SD * GPS_SD),
+        )?)
+    }
+
     /// −1 per move; +100 on the far bank; −50 in the river or off the map.
     pub(crate) fn reward(next: &Robot) -> f64 {
         -1.0 + match Self::place(next.x, next.y) {
@@ -250,24 +261,42 @@ pub(crate) fn crossing_step(c: &Crossing, s: Robot) -> Robot {
     next
 }
 
+/// One step of the crossing with the raw GPS: the same SCM, the reading a 2-D Gaussian.
+#[model]
+pub(crate) fn crossing_step_raw(c: &Crossing, s: Robot) -> Robot {
+    let gust = sample!(c.gust_given(s.gust));
+    let a = sample!(c.reflex(gust));
+    let dx = sample!(c.noise());
+    let dy = sample!(c.noise());
+    let next = c.moved(s, a, gust, dx, dy);
+    let z = sample!(c.raw_gps(&next)?); // Z ← S′, real-valued
+    next
+}
+
+/// The raw GPS's noise, in metres per axis.
+pub(crate) const GPS_SD: f64 = 0.2;
+
 /// The discount of the crossing.
 pub(crate) const GAMMA: f64 = 0.95;
 
-/// The crossing as a causal POMDP, sampled (the pose is continuous): the robot starts at
-/// (0, 0) ± 0.1 m, in a gust with probability 0.1, given as `particles` prior draws.
-pub(crate) fn crossing_problem(
-    c: &Crossing,
-    particles: usize,
-) -> impl CausalStep<State = Robot, Action = Move, Obs = Cell> + '_ {
+/// The start: (0, 0) ± 0.1 m, in a gust with probability 0.1, as `particles` prior draws.
+fn start(c: &Crossing, particles: usize) -> Vec<(Robot, f64)> {
     let mut rng = cardespot::rng::stream(0x5354_4152, 0, 0);
-    let start: Vec<(Robot, f64)> = (0..particles)
+    (0..particles)
         .map(|_| {
             let x = c.noise.sample(&mut rng);
             let y = c.noise.sample(&mut rng);
             let gust = rng.random::<f64>() < 0.1;
             (Robot { x, y, gust }, 1.0)
         })
-        .collect();
+        .collect()
+}
+
+/// The crossing as a causal POMDP, sampled (the pose is continuous), with the GPS of cells.
+pub(crate) fn crossing_problem(
+    c: &Crossing,
+    particles: usize,
+) -> impl CausalStep<State = Robot, Action = Move, Obs = Cell> + '_ {
     CausalProblem::new(move |s: &Robot| crossing_step(c, *s))
         .action::<Move>("a")
         .observation::<Cell>("z")
@@ -275,7 +304,25 @@ pub(crate) fn crossing_problem(
         .terminal(Crossing::ends)
         .upper_bound(|s: &Robot| Crossing::optimistic_value(s, GAMMA))
         .rollout(Crossing::safe_way)
-        .initial_belief(start)
+        .initial_belief(start(c, particles))
+        .discount(GAMMA)
+        .reward_range(-51.0, 99.0)
+}
+
+/// The crossing with the raw GPS: the reading is the `SVector<f64, 2>` site `z`, observed as a
+/// `Continuous<[f64; 2]>` and weighed by its density.
+pub(crate) fn crossing_problem_raw(
+    c: &Crossing,
+    particles: usize,
+) -> impl CausalStep<State = Robot, Action = Move, Obs = Continuous<[f64; 2]>> + '_ {
+    CausalProblem::new(move |s: &Robot| crossing_step_raw(c, *s))
+        .action::<Move>("a")
+        .observation::<Continuous<[f64; 2]>>("z")
+        .reward(|_: &Robot, _: Move, next: &Robot| Crossing::reward(next))
+        .terminal(Crossing::ends)
+        .upper_bound(|s: &Robot| Crossing::optimistic_value(s, GAMMA))
+        .rollout(Crossing::safe_way)
+        .initial_belief(start(c, particles))
         .discount(GAMMA)
         .reward_range(-51.0, 99.0)
 }
