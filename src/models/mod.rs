@@ -2,6 +2,7 @@
 
 pub mod casino;
 pub mod gridworld;
+pub mod light_dark;
 pub mod rocksample;
 pub mod tag;
 pub mod tiger;

@@ -10,8 +10,9 @@ use std::collections::HashMap;
 use crate::tiger_oracle;
 use tiger_oracle::{belief_after, exact};
 
+use cardespot::models::light_dark::LightDark;
 use cardespot::models::tiger::{Tiger, TigerState};
-use cardespot::planner::{Budget, Exploration, Pomcpow, PomcpowConfig, Widening};
+use cardespot::planner::{Budget, Exploration, LeafValue, Pomcpow, PomcpowConfig, Widening};
 use cardespot::pomdp::exact::{planner_value, solve_pomdp};
 use cardespot::pomdp::{
     Continuous, EvalConfig, ExactUpdater, ParticleBelief, ParticleFilter, PlannerSeeds, Pomdp,
@@ -367,6 +368,63 @@ fn same_seed_same_search_and_a_particle_limit_stops_it() {
     let s = capped.search(&model, &belief, 9).unwrap();
     assert!(s.stopped_at_particle_limit && s.simulations < 3000, "{s:?}");
     assert!(s.particles >= 500 && s.particles < 600, "{s:?}");
+}
+
+/// Light Dark at the POMCPOW paper's settings (fully observed leaf values), briefly: no policy
+/// beats the value of knowing the position, and every episode stops, far above stopping
+/// blind at once (−96.7). The reproduction of the published figure is the example
+/// `light_dark` (docs/benchmarks.md).
+#[test]
+fn on_light_dark_it_stops_and_stays_below_the_fully_observed_value() {
+    let model = LightDark::default();
+    let b0 = model.initial_belief();
+    let fully_observed: f64 = b0
+        .iter()
+        .map(|(s, _)| model.state_upper_bound(s).unwrap())
+        .sum::<f64>()
+        / b0.len() as f64;
+    let blind = (100.0 - 60.0 * 100.0) / 61.0;
+    let cfg = PomcpowConfig::default()
+        .budget(Budget::Trials(1000))
+        .depth(20)
+        .exploration(Exploration::Fixed(90.0))
+        .observation_widening(Widening::new(5.0, 1.0 / 15.0))
+        .merge_equal_observations(false)
+        .leaf_value(LeafValue::FullyObserved);
+    let eval = evaluate(
+        &model,
+        || Pomcpow::new(cfg).unwrap(),
+        || ParticleFilter::new(2000),
+        &EvalConfig::default()
+            .episodes(60)
+            .seed(5)
+            .sim(SimConfig::default().max_steps(100)),
+    )
+    .unwrap();
+    eprintln!(
+        "Light Dark: {:.2} ± {:.2}; fully observed {fully_observed:.2}; blind stop {blind:.2}",
+        eval.mean, eval.std_error
+    );
+    assert!(eval.mean <= fully_observed + 4.0 * eval.std_error);
+    assert!(eval.mean > blind + 100.0, "{}", eval.mean);
+    assert_eq!(eval.terminated, 60);
+}
+
+#[test]
+fn a_fully_observed_leaf_needs_the_models_state_value() {
+    let model = GaussianTiger::new();
+    let belief = ParticleBelief::from_weighted(model.initial_belief()).unwrap();
+    let err = Pomcpow::new(config(100).leaf_value(LeafValue::FullyObserved))
+        .unwrap()
+        .search(&model, &belief, 1)
+        .unwrap_err();
+    match err {
+        Error::InvalidConfig { param, reason } => {
+            assert_eq!(param, "leaf_value");
+            assert!(reason.contains("state_upper_bound"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 /// A density that is NaN is an error naming the observation, not a silent weight.

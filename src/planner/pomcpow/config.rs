@@ -54,6 +54,18 @@ impl Widening {
     }
 }
 
+/// How POMCPOW values a new branch's first particle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeafValue {
+    /// The discounted return of a rollout of the planner's rollout policy to the search depth
+    /// (the default).
+    Rollout,
+    /// The model's [`state_upper_bound`](crate::pomdp::Pomdp::state_upper_bound) of the
+    /// particle: its value were it observed (POMCPOW.jl's `FOValue`, which the POMCPOW
+    /// paper's Light Dark runs used). A model that gives none is an error at the first leaf.
+    FullyObserved,
+}
+
 /// The parameters of [`Pomcpow`](crate::planner::Pomcpow). The defaults follow POMCPOW.jl
 /// (observation widening k = 10, α = 0.5; UCB over the actions) with this crate's search
 /// depth of 90 and c from the reward range, as [`PomcpConfig`](crate::planner::PomcpConfig).
@@ -86,6 +98,8 @@ pub struct PomcpowConfig {
     /// instead of opening a new branch (default true; continuous readings almost never
     /// repeat, discrete ones do).
     pub merge_equal_observations: bool,
+    /// How a new branch is valued (default [`LeafValue::Rollout`]).
+    pub leaf_value: LeafValue,
     /// The most particles the tree may hold (each simulation adds one per tree node it
     /// passes): a search stops there and says so in its statistics (default 10⁷).
     pub max_particles: usize,
@@ -99,6 +113,7 @@ setters!(PomcpowConfig {
     observation_widening: Widening,
     action_widening: Option<Widening>,
     merge_equal_observations: bool,
+    leaf_value: LeafValue,
     max_particles: usize
 });
 
@@ -115,6 +130,7 @@ impl Default for PomcpowConfig {
             observation_widening: Widening::new(10.0, 0.5),
             action_widening: None,
             merge_equal_observations: true,
+            leaf_value: LeafValue::Rollout,
             max_particles: 10_000_000,
         }
     }

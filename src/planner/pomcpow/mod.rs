@@ -18,7 +18,8 @@
 //!   [`PomcpowConfig::action_widening`] a node starts with one action and gains a random
 //!   untried legal one while it has at most k_a·N(h)^α_a.
 //! - **Leaves** (a new branch) are valued by a rollout of the [`RolloutPolicy`] (default
-//!   [`ModelPolicy`]) to the search depth, as in POMCP.
+//!   [`ModelPolicy`]) to the search depth, as in POMCP, or by the model's value of the state
+//!   were it observed ([`LeafValue::FullyObserved`]).
 //! - **Randomness.** Simulation *i* of a search with seed `seed` draws everything from
 //!   `crate::rng::stream(seed, POMCPOW_SIMULATION, i)`: with a simulation budget a search is
 //!   a function of its seed. The root's states are drawn from the belief passed, by weight.
@@ -41,7 +42,7 @@ use crate::error::Result;
 use crate::planner::bounds::{ModelPolicy, RolloutPolicy};
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp};
 
-pub use config::{MAX_TREE_PARTICLES, PomcpowConfig, Widening};
+pub use config::{LeafValue, MAX_TREE_PARTICLES, PomcpowConfig, Widening};
 use tree::Tree;
 
 /// What one POMCPOW search did.

@@ -7,10 +7,10 @@ use std::time::Instant;
 
 use rand::RngExt;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::planner::bounds::RolloutPolicy;
 use crate::planner::pomcp::check_search_model;
-use crate::planner::pomcpow::{Pomcpow, PomcpowStats};
+use crate::planner::pomcpow::{LeafValue, Pomcpow, PomcpowStats};
 use crate::planner::step::{checked_scored_step, checked_step, rollout_return};
 use crate::pomdp::{ParticleBelief, Pomdp, legal_actions_into};
 use crate::rng::keys::POMCPOW_SIMULATION as SIMULATION;
@@ -156,17 +156,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
                     .push_particle(child, out.next.clone(), out.reward, like);
                 if found.is_none() {
                     self.path.push((q, h, out.reward));
-                    let depth = self.config.depth;
-                    break rollout_return(
-                        &mut self.rollout,
-                        model,
-                        out.next,
-                        d + 1,
-                        depth,
-                        Some(a),
-                        rng,
-                        discount,
-                    )?;
+                    break self.leaf(model, out.next, d + 1, a, rng, discount)?;
                 }
                 child
             } else {
@@ -200,6 +190,56 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
             self.tree.b[h as usize].visits += 1;
         }
         Ok((d, steps))
+    }
+
+    /// The value of a new branch's first particle `s` at depth `d`, reached by action `a`: a
+    /// rollout to the search depth, or the state's fully observed value whatever the depth
+    /// (as POMCPOW.jl's `FOValue`).
+    fn leaf(
+        &mut self,
+        model: &P,
+        s: P::State,
+        d: usize,
+        a: usize,
+        rng: &mut Stream,
+        discount: f64,
+    ) -> Result<f64> {
+        match self.config.leaf_value {
+            LeafValue::Rollout => {
+                let depth = self.config.depth;
+                rollout_return(
+                    &mut self.rollout,
+                    model,
+                    s,
+                    d,
+                    depth,
+                    Some(a),
+                    rng,
+                    discount,
+                )
+            }
+            LeafValue::FullyObserved => {
+                let Some(v) = model.state_upper_bound(&s) else {
+                    return Err(Error::InvalidConfig {
+                        param: "leaf_value",
+                        reason: format!(
+                            "LeafValue::FullyObserved values a leaf by the model's \
+                             state_upper_bound, and the model gives none at {s:?}: implement \
+                             it (the value of the state were it observed) or use \
+                             LeafValue::Rollout"
+                        ),
+                    });
+                };
+                if !v.is_finite() {
+                    return Err(Error::NonFiniteBound {
+                        bound: "state_upper_bound (a POMCPOW leaf value)",
+                        depth: d,
+                        value: v,
+                    });
+                }
+                Ok(v)
+            }
+        }
     }
 
     /// The action node to take at belief node `h` (simulated state `s`): first the node's
