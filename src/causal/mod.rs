@@ -85,6 +85,7 @@ mod sites;
 mod step;
 mod tabulated;
 
+pub use parts::ObservationValue;
 pub use problem::CausalProblem;
 pub use sampled::{DEFAULT_MAX_TRIES, SampledPomdp};
 pub use semantics::{

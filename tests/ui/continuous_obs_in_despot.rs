@@ -1,4 +1,4 @@
-// A tree planner branches on equal observations: a continuous one is refused at compile time.
+// A tree planner branches on equal observations: a continuous one is refused at compile time (use planner::Pomcpow).
 use cardespot::planner::{Budget, Despot, DespotConfig, TrivialLowerBound, TrivialUpperBound};
 use cardespot::pomdp::{Continuous, Pomdp, Step, ValuedAction};
 use cardespot::rng::Stream;
