@@ -21,7 +21,7 @@ struct Args {
     #[arg(long, default_value_t = 1_000)]
     runs: usize,
     /// Simulations per step.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = 20_000)]
     simulations: u64,
     /// Particles of the belief filter.
     #[arg(long, default_value_t = 10_000)]

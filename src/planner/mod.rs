@@ -80,4 +80,6 @@ pub use pomcp::{
     Exploration, MAX_OWN_PARTICLES, MAX_REINVIGORATION_STEPS, Pomcp, PomcpConfig, PomcpStats,
     RootBelief,
 };
-pub use pomcpow::{LeafValue, MAX_TREE_PARTICLES, Pomcpow, PomcpowConfig, PomcpowStats, Widening};
+pub use pomcpow::{
+    LeafValue, MAX_TREE_PARTICLES, Pomcpow, PomcpowConfig, PomcpowStats, RootAction, Widening,
+};

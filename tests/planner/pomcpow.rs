@@ -12,7 +12,9 @@ use tiger_oracle::{belief_after, exact};
 
 use cardespot::models::light_dark::LightDark;
 use cardespot::models::tiger::{Tiger, TigerState};
-use cardespot::planner::{Budget, Exploration, LeafValue, Pomcpow, PomcpowConfig, Widening};
+use cardespot::planner::{
+    Budget, Exploration, LeafValue, Pomcpow, PomcpowConfig, RootAction, Widening,
+};
 use cardespot::pomdp::exact::{planner_value, solve_pomdp};
 use cardespot::pomdp::{
     Continuous, EvalConfig, ExactUpdater, ParticleBelief, ParticleFilter, PlannerSeeds, Pomdp,
@@ -408,6 +410,31 @@ fn on_light_dark_it_stops_and_stays_below_the_fully_observed_value() {
     assert!(eval.mean <= fully_observed + 4.0 * eval.std_error);
     assert!(eval.mean > blind + 100.0, "{}", eval.mean);
     assert_eq!(eval.terminated, 60);
+}
+
+/// The two root rules: the largest Q, or the most visits (the larger Q on ties).
+#[test]
+fn the_root_action_is_the_best_valued_or_the_most_visited() {
+    let tiger = Tiger::default();
+    for n in [0, 2, -3] {
+        for rule in [RootAction::BestValue, RootAction::MostVisited] {
+            let mut planner = Pomcpow::new(config(3000).root_action(rule)).unwrap();
+            let stats = planner.search(&tiger, &tiger_belief(n), 3).unwrap();
+            let root = planner.root_actions();
+            let best = root
+                .iter()
+                .filter(|(_, visits, _)| *visits > 0)
+                .max_by(|x, y| match rule {
+                    RootAction::BestValue => x.2.total_cmp(&y.2).then(y.0.cmp(&x.0)),
+                    RootAction::MostVisited => {
+                        x.1.cmp(&y.1).then(x.2.total_cmp(&y.2)).then(y.0.cmp(&x.0))
+                    }
+                })
+                .unwrap();
+            assert_eq!(stats.action, best.0, "n = {n}, {rule:?}: {root:?}");
+            assert_eq!(stats.value, best.2);
+        }
+    }
 }
 
 #[test]

@@ -66,6 +66,15 @@ pub enum LeafValue {
     FullyObserved,
 }
 
+/// Which root action a POMCPOW search returns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RootAction {
+    /// The visited legal action with the largest Q (the default; POMCPOW.jl's `MaxQ`).
+    BestValue,
+    /// The legal action tried most often, the larger Q on ties (POMCPOW.jl's `MaxTries`).
+    MostVisited,
+}
+
 /// The parameters of [`Pomcpow`](crate::planner::Pomcpow). The defaults follow POMCPOW.jl
 /// (observation widening k = 10, α = 0.5; UCB over the actions) with this crate's search
 /// depth of 90 and c from the reward range, as [`PomcpConfig`](crate::planner::PomcpConfig).
@@ -100,6 +109,8 @@ pub struct PomcpowConfig {
     pub merge_equal_observations: bool,
     /// How a new branch is valued (default [`LeafValue::Rollout`]).
     pub leaf_value: LeafValue,
+    /// Which root action a search returns (default [`RootAction::BestValue`]).
+    pub root_action: RootAction,
     /// The most particles the tree may hold (each simulation adds one per tree node it
     /// passes): a search stops there and says so in its statistics (default 10⁷).
     pub max_particles: usize,
@@ -114,6 +125,7 @@ setters!(PomcpowConfig {
     action_widening: Option<Widening>,
     merge_equal_observations: bool,
     leaf_value: LeafValue,
+    root_action: RootAction,
     max_particles: usize
 });
 
@@ -131,6 +143,7 @@ impl Default for PomcpowConfig {
             action_widening: None,
             merge_equal_observations: true,
             leaf_value: LeafValue::Rollout,
+            root_action: RootAction::BestValue,
             max_particles: 10_000_000,
         }
     }

@@ -24,7 +24,8 @@
 //!   `crate::rng::stream(seed, POMCPOW_SIMULATION, i)`: with a simulation budget a search is
 //!   a function of its seed. The root's states are drawn from the belief passed, by weight.
 //! - **The root action** is the visited legal action with the largest Q (lowest index on
-//!   ties). The tree is rebuilt at every search.
+//!   ties), or the most visited one ([`RootAction::MostVisited`]). The tree is rebuilt at
+//!   every search.
 //!
 //! Where it differs from POMCPOW.jl: terminal steps end a simulation with their reward and
 //! open no branch (their observation is meaningless here); a step's likelihood comes from
@@ -42,7 +43,7 @@ use crate::error::Result;
 use crate::planner::bounds::{ModelPolicy, RolloutPolicy};
 use crate::pomdp::{ParticleBelief, PlanInfo, Planner, Pomdp};
 
-pub use config::{LeafValue, MAX_TREE_PARTICLES, PomcpowConfig, Widening};
+pub use config::{LeafValue, MAX_TREE_PARTICLES, PomcpowConfig, RootAction, Widening};
 use tree::Tree;
 
 /// What one POMCPOW search did.

@@ -10,7 +10,7 @@ use rand::RngExt;
 use crate::error::{Error, Result};
 use crate::planner::bounds::RolloutPolicy;
 use crate::planner::pomcp::check_search_model;
-use crate::planner::pomcpow::{LeafValue, Pomcpow, PomcpowStats};
+use crate::planner::pomcpow::{LeafValue, Pomcpow, PomcpowStats, RootAction};
 use crate::planner::step::{checked_scored_step, checked_step, rollout_return};
 use crate::pomdp::{ParticleBelief, Pomdp, legal_actions_into};
 use crate::rng::keys::POMCPOW_SIMULATION as SIMULATION;
@@ -22,7 +22,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
     /// constant c.
     ///
     /// # Errors
-    /// As [`search`](Self::search)'s [`Error::InvalidConfig`](crate::Error::InvalidConfig).
+    /// As [`search`](Self::search)'s [`Error::InvalidConfig`].
     pub(super) fn check_model(&mut self, model: &P) -> Result<(f64, f64)> {
         check_search_model(
             model,
@@ -35,9 +35,9 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
     /// Searches from `belief` with all randomness fixed by `seed`.
     ///
     /// # Errors
-    /// [`Error::InvalidConfig`](crate::Error::InvalidConfig) for a discount outside (0, 1], a model without actions or an
+    /// [`Error::InvalidConfig`] for a discount outside (0, 1], a model without actions or an
     /// exploration constant the model's rewards make negative or infinite; model errors,
-    /// [`Error::NonFiniteReward`](crate::Error::NonFiniteReward), and [`Error::InvalidQuery`](crate::Error::InvalidQuery) for a NaN, infinite or
+    /// [`Error::NonFiniteReward`], and [`Error::InvalidQuery`] for a NaN, infinite or
     /// negative likelihood.
     pub fn search(
         &mut self,
@@ -334,10 +334,10 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
         best
     }
 
-    /// The visited legal root action with the largest Q, lowest index on ties; the first
-    /// legal action if none was visited.
+    /// The visited legal root action with the largest Q (or the most visits, then the largest
+    /// Q), lowest index on ties; the first legal action if none was visited.
     fn best_root_action(&self) -> (usize, f64) {
-        let mut best: Option<(usize, f64)> = None;
+        let mut best: Option<(usize, u32, f64)> = None;
         for &q in &self.tree.b[0].actions {
             let an = &self.tree.a[q as usize];
             let a = an.action as usize;
@@ -346,15 +346,24 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
             }
             let better = match best {
                 None => true,
-                Some((b, v)) => an.value > v || (an.value == v && a < b),
+                Some((b, n, v)) => match self.config.root_action {
+                    RootAction::BestValue => an.value > v || (an.value == v && a < b),
+                    RootAction::MostVisited => {
+                        an.visits > n
+                            || (an.visits == n && (an.value > v || an.value == v && a < b))
+                    }
+                },
             };
             if better {
-                best = Some((a, an.value));
+                best = Some((a, an.visits, an.value));
             }
         }
-        best.unwrap_or_else(|| {
-            let a = self.root_legal.iter().position(|&l| l).unwrap_or(0);
-            (a, f64::NAN)
-        })
+        best.map_or_else(
+            || {
+                let a = self.root_legal.iter().position(|&l| l).unwrap_or(0);
+                (a, f64::NAN)
+            },
+            |(a, _, v)| (a, v),
+        )
     }
 }
