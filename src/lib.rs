@@ -79,10 +79,11 @@
 //! # Ok::<(), cardespot::Error>(())
 //! ```
 //!
-//! **3. Any planner behind one trait.** [`planner::Despot`] and [`planner::Pomcp`] implement
-//! [`pomdp::Planner`]: `reset`, `plan` from a belief, `observe` what happened. Drive them from
-//! your own loop with your own world and filter (`examples/embed.rs`), or implement the trait
-//! for your own planner and reuse the simulator, the exact oracles and the causal bridge.
+//! **3. Any planner behind one trait.** [`planner::Despot`], [`planner::Pomcp`] and
+//! [`planner::Pomcpow`] implement [`pomdp::Planner`]: `reset`, `plan` from a belief, `observe`
+//! what happened. Drive them from your own loop with your own world and filter
+//! (`examples/embed.rs`), or implement the trait for your own planner and reuse the simulator,
+//! the exact oracles and the causal bridge.
 //!
 //! **4. Learning.** A model generic over the scalar ([`real::Real`]) can be fitted to data by
 //! gradient: [`learn::fit_map`] finds the MAP of the parameters it declares (`param!(prior =
@@ -101,7 +102,7 @@
 //! | [`learn`] | the reverse-mode tape, Adam, data sets, the MAP learner, saved parameters |
 //! | [`pomdp`] | the `Pomdp` and `Planner` traits, particle beliefs, the table POMDP, MDP value iteration, exact POMDP solvers, the episode simulator and parallel evaluation |
 //! | [`causal`] | the SCM–POMDP bridge: a `#[model]` step as a POMDP with interventional, observational or counterfactual transitions, tabulated or sampled |
-//! | [`planner`] | AR-DESPOT (scenarios, bounds, trials, regularisation by blockers, anytime budgets) and POMCP (UCB1, tree reuse, reinvigorated particle beliefs) |
+//! | [`planner`] | AR-DESPOT (scenarios, bounds, trials, regularisation by blockers, anytime budgets), POMCP (UCB1, tree reuse, reinvigorated particle beliefs) and POMCPOW (progressive widening over beliefs weighted by a real-valued reading's density) |
 //! | [`models`] | ready models: GridWorldConfounded, Tiger, Tag, LaserTag, RockSample(n, k), the greedy casino |
 //! | [`progress`] | observers of long runs (an evaluation's episodes, the learner's steps) |
 //!
