@@ -149,8 +149,6 @@ pub struct TerminalWith<G>(pub(crate) G);
             real-valued reading: name an `f64` site as `.observation::<Continuous>(\"z\")`"
 )]
 pub trait ObservationValue: Copy + PartialEq + Hash + Debug + Send + Sync + 'static {
-    /// The name of the site value type it is read from, for error messages.
-    const SITE_TYPE: &'static str;
     /// The observation a site's value `v` shows; `None` when `v` is of another type.
     fn from_site<V: 'static>(v: &V) -> Option<Self>;
     /// The site value of type `V` that shows this observation; `None` when the site's values
@@ -166,7 +164,6 @@ fn same<T: 'static, V: Clone + 'static>(t: &T) -> Option<V> {
 }
 
 impl<Z: Copy + Eq + Hash + Debug + Send + Sync + 'static> ObservationValue for Z {
-    const SITE_TYPE: &'static str = "the observation's own type";
     #[inline(always)]
     fn from_site<V: 'static>(v: &V) -> Option<Z> {
         (v as &dyn Any).downcast_ref::<Z>().copied()
@@ -178,7 +175,6 @@ impl<Z: Copy + Eq + Hash + Debug + Send + Sync + 'static> ObservationValue for Z
 }
 
 impl ObservationValue for Continuous<f64> {
-    const SITE_TYPE: &'static str = "f64";
     #[inline(always)]
     fn from_site<V: 'static>(v: &V) -> Option<Self> {
         (v as &dyn Any)
@@ -193,7 +189,6 @@ impl ObservationValue for Continuous<f64> {
 
 #[cfg(feature = "nalgebra")]
 impl<const N: usize> ObservationValue for Continuous<[f64; N]> {
-    const SITE_TYPE: &'static str = "SVector<f64, N>";
     #[inline(always)]
     fn from_site<V: 'static>(v: &V) -> Option<Self> {
         (v as &dyn Any)

@@ -286,11 +286,11 @@ impl<P: Spec, Sem: Semantics> SampledPomdp<P, Sem> {
             None if scored.is_some() => 0.0,
             None => 1.0,
         };
-        if scored.is_some() && Sem::FEELS && !ran.terminal {
-            like *= match felt_given {
-                Some(r) => self.reflex_likelihood(&ran.next, r, rng)?,
-                None => 0.0,
-            };
+        // The step's own reflex is part of its observation: a successor that felt another
+        // reflex than the one given cannot have shown it (its state carries the reflex it
+        // felt, so weighing it by the given one's probability would mix the two).
+        if scored.is_some() && Sem::FEELS && !ran.terminal && felt != felt_given {
+            like = 0.0;
         }
         let step = Step {
             obs: self.obs(ran.obs, felt)?,
@@ -347,8 +347,9 @@ impl<P: Spec, Sem: Semantics> Pomdp for SampledPomdp<P, Sem> {
     }
 
     /// The step of [`step`](Pomdp::step) (the same draws), and the likelihood of `obs` in it:
-    /// the observation site's density at the reading, and under counterfactual semantics an
-    /// unbiased estimate of the felt reflex's probability (drawn after the step's own draws).
+    /// the observation site's density at the reading, and under counterfactual semantics
+    /// whether the step's own felt reflex is the one `obs` reports (0 or 1: the successor
+    /// carries the reflex it felt).
     fn scored_step(
         &self,
         x: &Self::State,

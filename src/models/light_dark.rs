@@ -13,7 +13,7 @@
 //! [`Pomdp::state_upper_bound`] is the value of a state were it observed (walk to 0 by the
 //! fewest moves, then stop): what POMCPOW.jl's `FOValue` leaf estimate gives in those runs.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::pomdp::{Continuous, Pomdp, Scored, Step, ValuedAction, check_action};
 use crate::rng::Stream;
 use rand_distr::{Distribution as _, StandardNormal};
@@ -61,12 +61,39 @@ impl LightDark {
         (-0.5 * u * u).exp() / (sd * (2.0 * std::f64::consts::PI).sqrt())
     }
 
-    /// The fewest moves from `s` to 0 (steps of 10 and of 1).
-    pub fn moves_to_origin(s: i32) -> u32 {
+    /// The fewest moves from `s` to 0 (steps of 10 and of 1, clamped at the walls ±radius):
+    /// straight there, or first against the nearer wall (a move of 10 that the wall clamps
+    /// can round the distance to a multiple of 10: from 55, +10 to 60 then six −10s).
+    pub fn moves_to_origin(&self, s: i32) -> u32 {
+        let straight = |d: u32| {
+            // Tens then ones, or one ten past and ones back, whichever is shorter.
+            let (tens, ones) = (d / 10, d % 10);
+            (tens + ones).min(tens + 1 + (10 - ones) % 10)
+        };
         let d = s.unsigned_abs();
-        // Tens then ones, or one ten past and ones back, whichever is shorter.
-        let (tens, ones) = (d / 10, d % 10);
-        (tens + ones).min(tens + 1 + (10 - ones))
+        let wall = self.radius.unsigned_abs();
+        let via_wall = (wall.saturating_sub(d)).div_ceil(10) + straight(wall);
+        straight(d).min(via_wall)
+    }
+
+    /// Checks the settings (they are public fields).
+    fn check(&self) -> Result<()> {
+        if self.radius < 1 || self.radius > 1_000_000 {
+            return Err(Error::InvalidConfig {
+                param: "radius",
+                reason: format!(
+                    "Light Dark's walls must lie at ±radius with radius in 1..=1000000, got {}",
+                    self.radius
+                ),
+            });
+        }
+        if !(self.discount > 0.0 && self.discount < 1.0) {
+            return Err(Error::InvalidConfig {
+                param: "discount",
+                reason: format!("the discount must lie in (0, 1), got {}", self.discount),
+            });
+        }
+        Ok(())
     }
 }
 
@@ -84,6 +111,17 @@ impl Pomdp for LightDark {
 
     fn step(&self, s: &i32, a: usize, rng: &mut Stream) -> Result<Step<i32, Continuous<f64>>> {
         check_action(self, a)?;
+        self.check()?;
+        if s.abs() > self.radius {
+            return Err(Error::UnknownState {
+                state: format!(
+                    "{s} (the positions are −{0}..={0}; {1} is the end)",
+                    self.radius,
+                    self.radius + 1
+                ),
+                states: 2 * self.radius.unsigned_abs() as usize + 2,
+            });
+        }
         if a == Self::STOP {
             let reward = if *s == 0 {
                 Self::CORRECT
@@ -141,7 +179,10 @@ impl Pomdp for LightDark {
 
     /// The value of `s` were it observed: the fewest moves to 0, then stop.
     fn state_upper_bound(&self, s: &i32) -> Option<f64> {
-        let n = i32::try_from(Self::moves_to_origin(*s)).ok()?;
+        if s.abs() > self.radius {
+            return Some(0.0); // the end after a stop
+        }
+        let n = i32::try_from(self.moves_to_origin(*s)).ok()?;
         let g = self.discount;
         Some(-(1.0 - g.powi(n)) / (1.0 - g) + g.powi(n) * Self::CORRECT)
     }
@@ -153,34 +194,60 @@ mod tests {
 
     #[test]
     fn the_fewest_moves_to_the_origin() {
-        assert_eq!(LightDark::moves_to_origin(0), 0);
-        assert_eq!(LightDark::moves_to_origin(10), 1);
-        assert_eq!(LightDark::moves_to_origin(-19), 3); // +10, +10, −1
-        assert_eq!(LightDark::moves_to_origin(14), 5);
-        assert_eq!(LightDark::moves_to_origin(16), 6);
-        assert_eq!(LightDark::moves_to_origin(60), 6);
-        // Against a breadth-first search over the clamped moves.
         let ld = LightDark::default();
+        assert_eq!(ld.moves_to_origin(0), 0);
+        assert_eq!(ld.moves_to_origin(10), 1);
+        assert_eq!(ld.moves_to_origin(-19), 3); // +10, +10, −1
+        assert_eq!(ld.moves_to_origin(14), 5);
+        assert_eq!(ld.moves_to_origin(16), 6);
+        assert_eq!(ld.moves_to_origin(55), 7); // +10 against the wall, then six −10s
+        assert_eq!(ld.moves_to_origin(-60), 6);
+        // Against the shortest paths *to* 0 over the clamped moves, by relaxation (the walls
+        // make moves one-way, so a search outward from 0 would not do).
         let mut dist = vec![u32::MAX; 121];
         dist[60] = 0;
-        let mut frontier = vec![0i32];
-        while let Some(s) = frontier.first().copied() {
-            frontier.remove(0);
-            for m in LightDark::MOVES {
-                let t = (s + m).clamp(-ld.radius, ld.radius);
-                let i = (t + 60) as usize;
-                if dist[i] == u32::MAX {
-                    dist[i] = dist[(s + 60) as usize] + 1;
-                    frontier.push(t);
+        loop {
+            let mut changed = false;
+            for s in -60..=60i32 {
+                for m in LightDark::MOVES {
+                    if m == 0 {
+                        continue;
+                    }
+                    let t = (s + m).clamp(-ld.radius, ld.radius);
+                    let via = dist[(t + 60) as usize].saturating_add(1);
+                    if via < dist[(s + 60) as usize] {
+                        dist[(s + 60) as usize] = via;
+                        changed = true;
+                    }
                 }
+            }
+            if !changed {
+                break;
             }
         }
         for s in -60..=60 {
-            assert_eq!(
-                LightDark::moves_to_origin(s),
-                dist[(s + 60) as usize],
-                "{s}"
-            );
+            assert_eq!(ld.moves_to_origin(s), dist[(s + 60) as usize], "{s}");
         }
+    }
+
+    #[test]
+    fn bad_settings_and_states_are_errors() {
+        let mut rng = crate::rng::stream(1, 0, 0);
+        let walls = LightDark {
+            radius: -1,
+            ..LightDark::default()
+        };
+        assert!(matches!(
+            walls.step(&0, 0, &mut rng),
+            Err(Error::InvalidConfig {
+                param: "radius",
+                ..
+            })
+        ));
+        let ld = LightDark::default();
+        assert!(matches!(
+            ld.step(&500, 0, &mut rng),
+            Err(Error::UnknownState { .. })
+        ));
     }
 }

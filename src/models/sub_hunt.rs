@@ -25,7 +25,7 @@
 use rand::RngExt;
 use rand_distr::{Distribution as _, StandardNormal};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::pomdp::{Continuous, Pomdp, Scored, Step, ValuedAction, check_action};
 use crate::rng::Stream;
 
@@ -114,6 +114,13 @@ impl SubHunt {
         } else {
             progress == -1
         }
+    }
+
+    /// Whether `s` is a state of the problem: cells on the grid, a goal edge 0..4 (or the
+    /// end after a kill).
+    fn valid(s: &SubState) -> bool {
+        let on = |c: (i32, i32)| (1..=SIZE).contains(&c.0) && (1..=SIZE).contains(&c.1);
+        *s == SubState::KILLED || (on(s.own) && on(s.target) && s.goal < 4)
     }
 
     fn is_terminal(s: &SubState) -> bool {
@@ -346,6 +353,15 @@ impl Pomdp for SubHunt {
         rng: &mut Stream,
     ) -> Result<Step<SubState, Continuous<[f64; 8]>>> {
         check_action(self, a)?;
+        if !Self::valid(s) || Self::is_terminal(s) {
+            return Err(Error::UnknownState {
+                state: format!(
+                    "{s:?} (a state steps when its cells lie in 1..=20, its goal in 0..4 and \
+                     the episode has not ended)"
+                ),
+                states: Self::n_states(),
+            });
+        }
         let (outs, k) = Self::outcomes(s, a);
         let mut u = rng.random::<f64>();
         let mut next = outs[k - 1].0;
@@ -431,6 +447,9 @@ impl Pomdp for SubHunt {
 
     /// V* of the fully observed problem at `s`.
     fn state_upper_bound(&self, s: &SubState) -> Option<f64> {
+        if !Self::valid(s) {
+            return None;
+        }
         if Self::is_terminal(s) {
             return Some(0.0);
         }
@@ -500,6 +519,32 @@ mod tests {
         let se = (var / n as f64).sqrt();
         assert!((mean - v0).abs() <= 4.0 * se, "{mean} ± {se} vs V* {v0}");
         assert!(v0 > 50.0 && v0 < 100.0, "{v0}");
+    }
+
+    #[test]
+    fn states_off_the_grid_and_ended_episodes_do_not_step() {
+        let p = SubHunt {
+            discount: 0.99,
+            values: vec![0.0; SubHunt::n_states()],
+        };
+        let mut rng = crate::rng::stream(2, 0, 0);
+        let mut s = p.initial_belief()[0].0;
+        assert!(p.step(&s, 0, &mut rng).is_ok());
+        for bad in [
+            SubState::KILLED,
+            SubState { goal: 7, ..s },
+            SubState {
+                target: (0, 21),
+                ..s
+            },
+        ] {
+            assert!(matches!(
+                p.step(&bad, 0, &mut rng),
+                Err(Error::UnknownState { .. })
+            ));
+        }
+        s.own = (99, 1);
+        assert_eq!(p.state_upper_bound(&s), None);
     }
 
     #[test]

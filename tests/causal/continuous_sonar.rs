@@ -232,3 +232,31 @@ fn car_and_oar_plan_on_the_raw_sonar_between_open_loop_and_full_observation() {
         );
     }
 }
+
+/// Under counterfactual semantics a reading comes with the reflex felt for the next step: a
+/// POMCPOW branch's weighted particles all carry the reflex its observation reports.
+#[test]
+fn a_counterfactual_branch_holds_only_particles_with_its_reflex() {
+    let p = problem!();
+    let cf = p.counterfactual().sampled().unwrap();
+    let belief = ParticleBelief::from_weighted(cf.initial_belief()).unwrap();
+    let config = PomcpowConfig::default()
+        .budget(Budget::Trials(3000))
+        .depth(HORIZON + 1)
+        .exploration(Exploration::Fixed(20.0))
+        .observation_widening(Widening::new(4.0, 1.0 / 10.0));
+    let mut planner = Pomcpow::new(config).unwrap();
+    planner.search(&cf, &belief, 8).unwrap();
+    let mut checked = 0;
+    for (obs, _, held) in planner.root_branches(Move::Forward.index()) {
+        let particles = planner.branch_belief(Move::Forward.index(), &obs).unwrap();
+        assert_eq!(particles.len(), held);
+        for (x, w) in &particles {
+            if *w > 0.0 {
+                assert_eq!(x.reflex, obs.reflex, "{obs:?}: {x:?} has weight {w}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 100, "only {checked} weighted particles");
+}

@@ -63,20 +63,22 @@ impl Pomdp for Room {
             terminal: false,
         })
     }
-    /// The reading's density, not an equality test: what a continuous observation needs.
-    fn weighted_step(
+    /// The reading's density, not an equality test: what a continuous observation needs (the
+    /// particle filter's `weighted_step` and POMCPOW both weigh by it).
+    fn scored_step(
         &self,
         x: &f64,
         a: usize,
         obs: Continuous<f64>,
         rng: &mut Stream,
-    ) -> cardespot::Result<Option<(f64, f64)>> {
-        if a == Room::STOP {
-            return Ok(None);
-        }
-        let e: f64 = StandardNormal.sample(rng);
-        let next = x + DRIFT * e;
-        Ok(Some((next, density(obs.0, next))))
+    ) -> cardespot::Result<(Step<f64, Continuous<f64>>, f64)> {
+        let out = self.step(x, a, rng)?;
+        let like = if out.terminal {
+            0.0
+        } else {
+            density(obs.0, out.next)
+        };
+        Ok((out, like))
     }
     fn initial_belief(&self) -> Vec<(f64, f64)> {
         // 4,000 draws of the prior, from a fixed stream.

@@ -111,8 +111,9 @@ pub struct PomcpowConfig {
     pub leaf_value: LeafValue,
     /// Which root action a search returns (default [`RootAction::BestValue`]).
     pub root_action: RootAction,
-    /// The most particles the tree may hold (each simulation adds one per tree node it
-    /// passes): a search stops there and says so in its statistics (default 10⁷).
+    /// The particle count at which a search stops (each simulation adds one per tree node it
+    /// passes, so the last one may add up to `depth` more): it says so in its statistics
+    /// (default 10⁷).
     pub max_particles: usize,
 }
 

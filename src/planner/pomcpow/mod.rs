@@ -66,8 +66,8 @@ pub struct PomcpowStats {
     pub max_depth: usize,
     /// Whether the search stopped at [`PomcpowConfig::max_particles`] before its budget.
     pub stopped_at_particle_limit: bool,
-    /// Model steps the search took (each new branch costs two: the step, and its likelihood
-    /// from the same draws).
+    /// Model steps the search took in its tree (each new branch costs two: the step, and its
+    /// likelihood from the same draws); rollout steps are not counted.
     pub model_steps: u64,
     /// Wall time of the search.
     pub elapsed: Duration,

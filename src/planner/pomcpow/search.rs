@@ -16,6 +16,16 @@ use crate::pomdp::{ParticleBelief, Pomdp, legal_actions_into};
 use crate::rng::keys::POMCPOW_SIMULATION as SIMULATION;
 use crate::rng::{Stream, stream};
 
+/// A model whose `scored_step` did not make the step `step` made from the same stream.
+#[cold]
+fn not_replayed<P: Pomdp>(s: &P::State, a: usize, first: &P::Obs, again: &P::Obs) -> Error {
+    Error::InvalidQuery(format!(
+        "from {s:?} with action {a} the model's step showed {first:?} and its scored_step, \
+         from the same random stream, {again:?} (or ended the episode): scored_step must make \
+         the same draws as step (call step, then weigh the reading)"
+    ))
+}
+
 impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
     /// Checks `model` against the configuration and the rollout policy (what
     /// [`search`](Self::search) checks first): its discount, its actions and the exploration
@@ -61,7 +71,12 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
             self.root_legal[a] = true;
         }
         self.tree.reset();
-        let cap = self.config.max_simulations.unwrap_or(u64::MAX);
+        // The tree's visit counts are 32-bit, and every simulation visits the root.
+        let cap = self
+            .config
+            .max_simulations
+            .unwrap_or(u64::MAX)
+            .min(u64::from(u32::MAX));
         let mut sims = 0u64;
         let mut max_depth = 0;
         let mut steps = 0u64;
@@ -150,7 +165,10 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
                 });
                 self.tree.a[q as usize].generated.push(child);
                 // The same step again, from the same draws, for its reading's likelihood.
-                let (_, like) = checked_scored_step(model, &s, a, out.obs, &mut replay, d)?;
+                let (again, like) = checked_scored_step(model, &s, a, out.obs, &mut replay, d)?;
+                if again.terminal || again.obs != out.obs {
+                    return Err(not_replayed::<P>(&s, a, &out.obs, &again.obs));
+                }
                 steps += 1;
                 self.tree
                     .push_particle(child, out.next.clone(), out.reward, like);
