@@ -159,31 +159,29 @@ pub trait ObservationValue: Copy + PartialEq + Hash + Debug + Send + Sync + 'sta
 /// A value of type `T` as a value of type `V`, when they are the same type (the check is a
 /// constant after monomorphisation).
 #[inline(always)]
-fn same<T: 'static, V: Clone + 'static>(t: &T) -> Option<V> {
+pub(crate) fn cast<T: 'static, V: Clone + 'static>(t: &T) -> Option<V> {
     (t as &dyn Any).downcast_ref::<V>().cloned()
 }
 
 impl<Z: Copy + Eq + Hash + Debug + Send + Sync + 'static> ObservationValue for Z {
     #[inline(always)]
     fn from_site<V: 'static>(v: &V) -> Option<Z> {
-        (v as &dyn Any).downcast_ref::<Z>().copied()
+        cast(v)
     }
     #[inline(always)]
     fn to_site<V: Clone + 'static>(&self) -> Option<V> {
-        same(self)
+        cast(self)
     }
 }
 
 impl ObservationValue for Continuous<f64> {
     #[inline(always)]
     fn from_site<V: 'static>(v: &V) -> Option<Self> {
-        (v as &dyn Any)
-            .downcast_ref::<f64>()
-            .map(|x| Continuous(*x))
+        cast::<V, f64>(v).map(Continuous)
     }
     #[inline(always)]
     fn to_site<V: Clone + 'static>(&self) -> Option<V> {
-        same(&self.0)
+        cast(&self.0)
     }
 }
 
@@ -191,13 +189,11 @@ impl ObservationValue for Continuous<f64> {
 impl<const N: usize> ObservationValue for Continuous<[f64; N]> {
     #[inline(always)]
     fn from_site<V: 'static>(v: &V) -> Option<Self> {
-        (v as &dyn Any)
-            .downcast_ref::<nalgebra::SVector<f64, N>>()
-            .map(|x| Continuous((*x).into()))
+        cast::<V, nalgebra::SVector<f64, N>>(v).map(|x| Continuous(x.into()))
     }
     #[inline(always)]
     fn to_site<V: Clone + 'static>(&self) -> Option<V> {
-        same(&nalgebra::SVector::<f64, N>::from(self.0))
+        cast(&nalgebra::SVector::<f64, N>::from(self.0))
     }
 }
 

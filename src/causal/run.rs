@@ -9,10 +9,8 @@
 //! the way every handler sets a site, through [`Msg::set_value`] (conditioned) and
 //! [`Msg::intervene`] (`do`).
 
-use std::any::Any;
-
 use crate::causal::core::Outcome;
-use crate::causal::parts::ObservationValue;
+use crate::causal::parts::{ObservationValue, cast};
 use crate::causal::sites::Sites;
 use crate::causal::step::Spec;
 use crate::dist::Distribution;
@@ -76,13 +74,6 @@ pub(crate) struct RunOutcome<S, Z, A> {
     pub(crate) ll_action: f64,
     /// log P(Z = z | its parents) when the observation was given.
     pub(crate) ll_obs: f64,
-}
-
-/// A value of type `T` as a value of type `V`, when they are the same type (the check is a
-/// constant after monomorphisation).
-#[inline(always)]
-fn cast<T: 'static, V: Clone + 'static>(t: &T) -> Option<V> {
-    (t as &dyn Any).downcast_ref::<V>().cloned()
 }
 
 #[cold]
@@ -278,35 +269,23 @@ where
             },
             Role::Observation => {
                 let expected = short_type_name(std::any::type_name::<Z>());
-                let Some(v) = msg.received() else {
-                    return Err(wrong_type(
+                let wrong = || {
+                    wrong_type(
                         "the causal bridge (observation)",
                         msg.addr,
                         D::Value::TYPE_NAME,
                         expected,
-                    ));
+                    )
                 };
-                self.obs = Z::from_site(v);
+                self.obs = msg.received().and_then(Z::from_site);
                 if self.obs.is_none() {
-                    return Err(wrong_type(
-                        "the causal bridge (observation)",
-                        msg.addr,
-                        D::Value::TYPE_NAME,
-                        expected,
-                    ));
+                    return Err(wrong());
                 }
                 if let Some(z) = &self.obs_given {
                     // A weight: the likelihood of the given observation at this run's
                     // parents. The run itself went on with the site drawn as usual (nothing
                     // in the step depends on it), so it stays a draw of the step.
-                    let Some(given) = z.to_site::<D::Value>() else {
-                        return Err(wrong_type(
-                            "the causal bridge (observation)",
-                            msg.addr,
-                            D::Value::TYPE_NAME,
-                            expected,
-                        ));
-                    };
+                    let given = z.to_site::<D::Value>().ok_or_else(wrong)?;
                     self.ll_obs = msg.dist.log_prob(&given);
                     if self.ll_obs.is_nan() || self.ll_obs == f64::INFINITY {
                         return Err(bad_likelihood(msg.addr, z, self.ll_obs));

@@ -4,6 +4,8 @@
 
 use std::hash::Hash;
 
+use rand::RngExt;
+
 use crate::error::{Error, Result};
 use crate::planner::bounds::{LazyRng, RolloutPolicy};
 use crate::planner::group::Grouper;
@@ -29,6 +31,28 @@ pub(crate) fn checked_step<P: Pomdp>(
         });
     }
     Ok(out)
+}
+
+/// Replaces `out` by the running sums of `weights`.
+#[inline]
+pub(crate) fn cumulative_into(weights: &[f64], out: &mut Vec<f64>) {
+    out.clear();
+    let mut acc = 0.0;
+    out.extend(weights.iter().map(|w| {
+        acc += w;
+        acc
+    }));
+}
+
+/// An index drawn in proportion to the weights whose running sums are `cumulative` (not
+/// empty, positive total): one uniform, a binary search.
+#[inline]
+pub(crate) fn draw_cumulative(cumulative: &[f64], rng: &mut Stream) -> usize {
+    let total = cumulative.last().copied().unwrap_or(1.0);
+    let u = rng.random::<f64>() * total;
+    cumulative
+        .partition_point(|&c| c <= u)
+        .min(cumulative.len() - 1)
 }
 
 /// [`Pomdp::scored_step`] with its reward checked as [`checked_step`] does and, unless the

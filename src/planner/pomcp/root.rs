@@ -6,6 +6,7 @@ use rand::RngExt;
 use crate::error::{Error, Result};
 use crate::planner::bounds::RolloutPolicy;
 use crate::planner::pomcp::{Pomcp, RootBelief};
+use crate::planner::step::{cumulative_into, draw_cumulative};
 use crate::pomdp::model::checked_weighted_step;
 use crate::pomdp::{ParticleBelief, Pomdp};
 use crate::rng::keys::{POMCP_OWN_START as OWN_START, POMCP_REINVIGORATE as REINVIGORATE};
@@ -22,12 +23,7 @@ impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> 
     ) -> Result<()> {
         match self.config.belief {
             RootBelief::Given => {
-                self.cumulative.clear();
-                let mut acc = 0.0;
-                self.cumulative.extend(belief.weights().iter().map(|w| {
-                    acc += w;
-                    acc
-                }));
+                cumulative_into(belief.weights(), &mut self.cumulative);
                 Ok(())
             }
             RootBelief::Own {
@@ -104,15 +100,7 @@ impl<P: Pomdp<Obs: crate::pomdp::DiscreteObs>, R: RolloutPolicy<P>> Pomcp<P, R> 
         rng: &mut Stream,
     ) -> P::State {
         match self.config.belief {
-            RootBelief::Given => {
-                let total = self.cumulative.last().copied().unwrap_or(1.0);
-                let u = rng.random::<f64>() * total;
-                let i = self
-                    .cumulative
-                    .partition_point(|&c| c <= u)
-                    .min(belief.len() - 1);
-                belief.states()[i].clone()
-            }
+            RootBelief::Given => belief.states()[draw_cumulative(&self.cumulative, rng)].clone(),
             RootBelief::Own { .. } => self.own[rng.random_range(0..self.own.len())].clone(),
         }
     }

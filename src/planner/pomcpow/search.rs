@@ -11,7 +11,9 @@ use crate::error::{Error, Result};
 use crate::planner::bounds::RolloutPolicy;
 use crate::planner::pomcp::check_search_model;
 use crate::planner::pomcpow::{LeafValue, Pomcpow, PomcpowStats, RootAction};
-use crate::planner::step::{checked_scored_step, checked_step, rollout_return};
+use crate::planner::step::{
+    checked_scored_step, checked_step, cumulative_into, draw_cumulative, rollout_return,
+};
 use crate::pomdp::{ParticleBelief, Pomdp, legal_actions_into};
 use crate::rng::keys::POMCPOW_SIMULATION as SIMULATION;
 use crate::rng::{Stream, stream};
@@ -58,12 +60,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
         let t0 = Instant::now();
         let (discount, c) = self.check_model(model)?;
         let n_actions = model.num_actions();
-        self.cumulative.clear();
-        let mut acc = 0.0;
-        self.cumulative.extend(belief.weights().iter().map(|w| {
-            acc += w;
-            acc
-        }));
+        cumulative_into(belief.weights(), &mut self.cumulative);
         legal_actions_into(model, belief.states(), &mut self.legal_scratch);
         self.root_legal.clear();
         self.root_legal.resize(n_actions, false);
@@ -87,7 +84,7 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
                 break;
             }
             let mut rng = stream(seed, SIMULATION, sims);
-            let s = self.draw_root(belief, &mut rng);
+            let s = belief.states()[draw_cumulative(&self.cumulative, &mut rng)].clone();
             let (d, n) = self.simulate(model, s, &mut rng, c, discount)?;
             max_depth = max_depth.max(d);
             steps += n;
@@ -108,17 +105,6 @@ impl<P: Pomdp, R: RolloutPolicy<P>> Pomcpow<P, R> {
         };
         self.last = Some(stats);
         Ok(stats)
-    }
-
-    /// A root state drawn from the belief by weight.
-    fn draw_root(&self, belief: &ParticleBelief<P::State>, rng: &mut Stream) -> P::State {
-        let total = self.cumulative.last().copied().unwrap_or(1.0);
-        let u = rng.random::<f64>() * total;
-        let i = self
-            .cumulative
-            .partition_point(|&c| c <= u)
-            .min(belief.len() - 1);
-        belief.states()[i].clone()
     }
 
     /// One simulation from root state `s`: the depth of the tree node it stopped at and the

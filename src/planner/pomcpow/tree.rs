@@ -4,6 +4,7 @@
 
 use rand::RngExt;
 
+use crate::planner::step::draw_cumulative;
 use crate::rng::Stream;
 
 /// A belief node: the observation that led here, N(h), its action children and its weighted
@@ -136,10 +137,7 @@ impl<S: Clone, O: Copy + PartialEq> Tree<S, O> {
         let n = &self.b[h as usize];
         let total = n.cumulative.last().copied().unwrap_or(0.0);
         let i = if total > 0.0 {
-            let u = rng.random::<f64>() * total;
-            n.cumulative
-                .partition_point(|&c| c <= u)
-                .min(n.states.len() - 1)
+            draw_cumulative(&n.cumulative, rng)
         } else {
             rng.random_range(0..n.states.len())
         };
