@@ -225,6 +225,21 @@ pub enum Error {
     /// A query was given an argument it cannot use (zero particles, a missing site, …).
     #[error("invalid query: {0}")]
     InvalidQuery(String),
+    /// A logged episode the model cannot explain, at one of its steps: the error there
+    /// (an unknown site, a value of the wrong type, a step of probability zero, …).
+    #[error(
+        "episode #{episode} of the log (counted from 0, in the order logged), step {step}: \
+         {source}"
+    )]
+    InEpisode {
+        /// The episode's number in the log (the first time it was logged).
+        episode: u64,
+        /// The step, counted from 0.
+        step: usize,
+        /// What is wrong there.
+        #[source]
+        source: Box<Error>,
+    },
     /// Learning diverged: a non-finite loss, gradient or parameter.
     #[error("learning diverged: {what} became {value}; {hint}")]
     Diverged {

@@ -13,7 +13,7 @@ use crate::value::{IntoValue, SiteValue, Value};
 /// let data = Assignment::new().with("a", 2usize).unwrap().with("x[3]", 0.5).unwrap();
 /// assert_eq!(data.len(), 2);
 /// ```
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Assignment {
     entries: SmallVec<[(AddrKey, Value); 4]>,
 }

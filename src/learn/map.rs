@@ -145,30 +145,7 @@ fn fit<M: Model<Var>>(
             "the data set is empty (no records, or only groups of count 0)".into(),
         ));
     }
-    if cfg.steps == 0 {
-        return Err(Error::InvalidConfig {
-            param: "steps",
-            reason: "the learner needs at least one step".into(),
-        });
-    }
-    if cfg.steps > MAX_STEPS {
-        return Err(Error::InvalidConfig {
-            param: "steps",
-            reason: format!(
-                "{} steps exceed the limit of {MAX_STEPS} (learn::MAX_STEPS); use rel_tol to \
-                 stop a long fit once it has converged",
-                cfg.steps
-            ),
-        });
-    }
-    cfg.adam.validate()?;
-    if cfg.max_paths == 0 {
-        return Err(Error::InvalidConfig {
-            param: "max_paths",
-            reason: "each record's enumeration needs at least one path (the default is 100,000)"
-                .into(),
-        });
-    }
+    validate_common(cfg)?;
     if cfg.batch == Some(0) {
         return Err(Error::InvalidConfig {
             param: "batch",
@@ -199,14 +176,6 @@ fn fit<M: Model<Var>>(
                  batch: None for full-batch steps",
                 data.total()
             ),
-        });
-    }
-    if let Some(tol) = cfg.rel_tol
-        && !(tol.is_finite() && tol >= 0.0)
-    {
-        return Err(Error::InvalidConfig {
-            param: "rel_tol",
-            reason: format!("the relative tolerance must be finite and ≥ 0, got {tol}"),
         });
     }
     // The model's own effects: their names now, their visits once every record has been
@@ -244,13 +213,12 @@ fn fit<M: Model<Var>>(
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .collect(),
+        jitter: None,
+        preset: None,
     };
     let mut adam = Adam::new();
     let mut losses = Vec::with_capacity(cfg.steps.min(1 << 16));
-    let mut adjoint = Vec::new();
-    let mut theta: Vec<f64> = Vec::new();
-    let mut grad: Vec<f64> = Vec::new();
-    let mut mask: Vec<bool> = Vec::new();
+    let mut scratch = Scratch::default();
     let mut counts: Vec<u64> = vec![0; data.distinct()];
     // A group of count 0 is never scored: nothing to check for it.
     let mut checked: Vec<bool> = data.groups().iter().map(|g| g.1 == 0).collect();
@@ -329,48 +297,7 @@ fn fit<M: Model<Var>>(
             );
             break;
         }
-        tape::gradient_into(loss, &mut adjoint)?;
-        theta.clear();
-        grad.clear();
-        mask.clear();
-        for e in &state.entries {
-            theta.extend_from_slice(&e.theta);
-            // A parameter no record of this step visited (a mini-batch without it) has no node
-            // on this step's tape: it is left as it is.
-            let visited = e.step == state.step;
-            for v in &e.inputs {
-                mask.push(visited);
-                if !visited {
-                    grad.push(0.0);
-                    continue;
-                }
-                let g = tape::adjoint_of(&adjoint, *v);
-                if !g.is_finite() {
-                    return Err(diverged(
-                        &state,
-                        &format!("the gradient of `{}{}`", e.site.name, e.index),
-                        g,
-                    ));
-                }
-                grad.push(g);
-            }
-        }
-        adam.step_masked(&cfg.adam, &mut theta, &grad, &mask);
-        let mut k = 0;
-        for e in &mut state.entries {
-            for t in &mut e.theta {
-                *t = theta[k];
-                k += 1;
-            }
-            let value = constrain::<f64>(e.support, &e.theta);
-            if let Some(bad) = e.theta.iter().chain(value.iter()).find(|t| !t.is_finite()) {
-                return Err(Error::Diverged {
-                    what: format!("parameter `{}{}` after step {step}", e.site.name, e.index),
-                    value: *bad,
-                    hint: "lower the learning rate".into(),
-                });
-            }
-        }
+        update(&mut state, loss, &mut scratch, &mut adam, &cfg.adam, step)?;
         if step % 50 == 0 {
             progress.advance(
                 (step - reported) as u64,
@@ -388,8 +315,127 @@ fn fit<M: Model<Var>>(
         }
         step += 1;
     }
-    let params = Params {
-        model: graph.model.to_string(),
+    let params = fitted_params(&state, graph.model);
+    Ok(Fit {
+        params,
+        losses,
+        converged,
+        records: n_total,
+        distinct: data.distinct(),
+    })
+}
+
+/// The settings [`fit_map`] and the episode learner share: steps, Adam, paths, tolerance.
+pub(super) fn validate_common(cfg: &MapConfig) -> Result<()> {
+    if cfg.steps == 0 {
+        return Err(Error::InvalidConfig {
+            param: "steps",
+            reason: "the learner needs at least one step".into(),
+        });
+    }
+    if cfg.steps > MAX_STEPS {
+        return Err(Error::InvalidConfig {
+            param: "steps",
+            reason: format!(
+                "{} steps exceed the limit of {MAX_STEPS} (learn::MAX_STEPS); use rel_tol to \
+                 stop a long fit once it has converged",
+                cfg.steps
+            ),
+        });
+    }
+    cfg.adam.validate()?;
+    if cfg.max_paths == 0 {
+        return Err(Error::InvalidConfig {
+            param: "max_paths",
+            reason: "each record's enumeration needs at least one path (the default is 100,000)"
+                .into(),
+        });
+    }
+    if let Some(tol) = cfg.rel_tol
+        && !(tol.is_finite() && tol >= 0.0)
+    {
+        return Err(Error::InvalidConfig {
+            param: "rel_tol",
+            reason: format!("the relative tolerance must be finite and ≥ 0, got {tol}"),
+        });
+    }
+    Ok(())
+}
+
+/// The buffers of [`update`], kept between steps.
+#[derive(Default)]
+pub(super) struct Scratch {
+    adjoint: Vec<f64>,
+    theta: Vec<f64>,
+    grad: Vec<f64>,
+    mask: Vec<bool>,
+}
+
+/// One Adam step on the parameters of `state` down the gradient of `loss` (on this step's
+/// tape); a parameter this step's tape never reached is left as it is.
+pub(super) fn update(
+    state: &mut State,
+    loss: Var,
+    scratch: &mut Scratch,
+    adam: &mut Adam,
+    adam_cfg: &AdamConfig,
+    step: usize,
+) -> Result<()> {
+    let Scratch {
+        adjoint,
+        theta,
+        grad,
+        mask,
+    } = scratch;
+    tape::gradient_into(loss, adjoint)?;
+    theta.clear();
+    grad.clear();
+    mask.clear();
+    for e in &state.entries {
+        theta.extend_from_slice(&e.theta);
+        // A parameter no record of this step visited (a mini-batch without it) has no node
+        // on this step's tape: it is left as it is.
+        let visited = e.step == state.step;
+        for v in &e.inputs {
+            mask.push(visited);
+            if !visited {
+                grad.push(0.0);
+                continue;
+            }
+            let g = tape::adjoint_of(adjoint, *v);
+            if !g.is_finite() {
+                return Err(diverged(
+                    state,
+                    &format!("the gradient of `{}{}`", e.site.name, e.index),
+                    g,
+                ));
+            }
+            grad.push(g);
+        }
+    }
+    adam.step_masked(adam_cfg, theta, grad, mask);
+    let mut k = 0;
+    for e in &mut state.entries {
+        for t in &mut e.theta {
+            *t = theta[k];
+            k += 1;
+        }
+        let value = constrain::<f64>(e.support, &e.theta);
+        if let Some(bad) = e.theta.iter().chain(value.iter()).find(|t| !t.is_finite()) {
+            return Err(Error::Diverged {
+                what: format!("parameter `{}{}` after step {step}", e.site.name, e.index),
+                value: *bad,
+                hint: "lower the learning rate".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The fitted values of `state`'s parameters, for model `model`.
+pub(super) fn fitted_params(state: &State, model: &str) -> Params {
+    Params {
+        model: model.to_string(),
         params: state
             .entries
             .iter()
@@ -402,14 +448,7 @@ fn fit<M: Model<Var>>(
                 }
             })
             .collect(),
-    };
-    Ok(Fit {
-        params,
-        losses,
-        converged,
-        records: n_total,
-        distinct: data.distinct(),
-    })
+    }
 }
 
 /// A coordinate of a constrained value on the (excluded) edge of its support, if any.
@@ -422,7 +461,7 @@ fn edge_value(support: Support, value: &[f64]) -> Option<f64> {
 }
 
 /// The fit made a record impossible at `step`: names the parameter on the edge of its support.
-fn edge_of_support(state: &State, step: usize, record: &str) -> Error {
+pub(super) fn edge_of_support(state: &State, step: usize, record: &str) -> Error {
     let on_edge = |e: &Entry| {
         let v = constrain::<f64>(e.support, &e.theta);
         edge_value(e.support, &v).map(|x| (format!("{}{}", e.site.name, e.index), x))
@@ -451,7 +490,7 @@ fn edge_of_support(state: &State, step: usize, record: &str) -> Error {
     }
 }
 
-fn diverged(state: &State, what: &str, value: f64) -> Error {
+pub(super) fn diverged(state: &State, what: &str, value: f64) -> Error {
     let culprit = state
         .entries
         .iter()

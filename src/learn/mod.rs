@@ -31,6 +31,7 @@
 
 mod adam;
 mod data;
+pub mod episodes;
 mod map;
 mod objective;
 mod params;

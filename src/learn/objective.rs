@@ -32,6 +32,13 @@ pub(super) struct State {
     pub(super) prior: Var,
     /// The sites some record observes: never parameters.
     pub(super) observed_names: Vec<String>,
+    /// A restart's seed: new parameters start at a point drawn uniformly over a bounded
+    /// support (an interval, a simplex), or at their initial value moved by a standard normal
+    /// draw in each coordinate of an unbounded one (`None`: at their initial value).
+    pub(super) jitter: Option<u64>,
+    /// Given values for the parameters, by address (`None`: the model's initial values):
+    /// each parameter starts there instead, and one the set lacks is an error.
+    pub(super) preset: Option<crate::learn::params::Params>,
 }
 
 impl State {
@@ -44,9 +51,11 @@ impl State {
     }
 }
 
-struct ParamHandler<'s, H> {
-    state: &'s mut State,
-    next: H,
+/// Fixes each declared parameter to its current value (on the tape), adding its prior once per
+/// learner step.
+pub(super) struct ParamHandler<'s, H> {
+    pub(super) state: &'s mut State,
+    pub(super) next: H,
 }
 
 impl<H: Handler<Var>> Handler<Var> for ParamHandler<'_, H> {
@@ -77,11 +86,34 @@ impl<H: Handler<Var>> Handler<Var> for ParamHandler<'_, H> {
                 let init = msg.dist.init_flat().ok_or_else(|| {
                     Error::InvalidQuery(format!("site `{}` has no initial value", msg.addr))
                 })?;
+                let init = match &state.preset {
+                    None => init,
+                    Some(p) => {
+                        let addr = format!("{}{}", msg.addr.site.name, msg.addr.index);
+                        let value = p
+                            .get(&addr)
+                            .ok_or_else(|| Error::MissingParameter { site: addr.clone() })?;
+                        if let Some(why) =
+                            crate::learn::params::SupportKind::from(support).reject(value)
+                        {
+                            return Err(Error::InvalidQuery(format!(
+                                "parameter `{addr}` = {value:?} is not in its support: {why}"
+                            )));
+                        }
+                        SmallVec::from_slice(value)
+                    }
+                };
+                let mut theta = unconstrain(support, &init);
+                if let Some(seed) = state.jitter {
+                    let key = crate::rng::keys::LEARN_RESTART;
+                    let mut rng = crate::rng::stream(seed, key, state.entries.len() as u64);
+                    theta = scattered(support, &theta, &mut rng);
+                }
                 state.entries.push(Entry {
                     site: msg.addr.site,
                     index: msg.addr.index,
                     support,
-                    theta: unconstrain(support, &init),
+                    theta,
                     inputs: SmallVec::new(),
                     constrained: SmallVec::new(),
                     step: u64::MAX,
@@ -108,6 +140,32 @@ impl<H: Handler<Var>> Handler<Var> for ParamHandler<'_, H> {
         msg.intervene(value);
         msg.log_prob = Var::constant(0.0);
         self.next.sample(msg)
+    }
+}
+
+/// A restart's starting point for a parameter of `support` whose initial unconstrained
+/// coordinates are `theta`: uniform over an interval or a simplex, `theta` moved by standard
+/// normal draws otherwise.
+fn scattered(support: Support, theta: &[f64], rng: &mut crate::rng::Stream) -> SmallVec<[f64; 8]> {
+    use rand::RngExt;
+    match support {
+        Support::Interval { low, high } => {
+            let u: f64 = rng.random_range(0.001..0.999);
+            unconstrain(support, &[low + u * (high - low)])
+        }
+        Support::Simplex(k) => {
+            // Dirichlet(1, …, 1): normalised exponential draws.
+            let e: SmallVec<[f64; 8]> = (0..k)
+                .map(|_| -rng.random_range(1e-6..1.0f64).ln())
+                .collect();
+            let total: f64 = e.iter().sum();
+            let x: SmallVec<[f64; 8]> = e.iter().map(|v| v / total).collect();
+            unconstrain(support, &x)
+        }
+        Support::Real | Support::Positive | Support::Vector(_) => theta
+            .iter()
+            .map(|t| t + rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, rng))
+            .collect(),
     }
 }
 

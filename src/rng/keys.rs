@@ -43,6 +43,12 @@ pub(crate) const HISTORY: u64 = 0x48_49_53;
 pub(crate) const IMPORTANCE: u64 = 0x15;
 /// MAP learning: the minibatch drawn at step *t* (index t).
 pub(crate) const MAP_MINIBATCH: u64 = 0x6d62;
+/// Learning from episodes: a restart's initial parameters, moved by standard normal draws
+/// (index: the parameter's place in the order the model declares them).
+pub(crate) const LEARN_RESTART: u64 = 0x7273_7472; // "rstr"
+/// Logging episodes: the draws of step *t* of logged episode *i*, `stream(derive_seed(seed,
+/// LOG_EPISODE, i), t, 0)`; the start state is step `u64::MAX`.
+pub(crate) const LOG_EPISODE: u64 = 0x4c_4f_47; // "LOG"
 
 /// Sampled causal POMDPs: the initial reflexes (exogenous draws) of a counterfactual model,
 /// used as the seed (index: start state, copy), so the initial belief is fixed.

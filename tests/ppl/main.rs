@@ -3,6 +3,7 @@
 //! learner, and the errors bad input gets.
 
 mod counterfactual;
+mod episodes;
 mod errors;
 mod gridworld;
 mod handlers;
