@@ -222,6 +222,80 @@ where
     Pl: Planner<P>,
     U: BeliefUpdater<P>,
 {
+    run_recorded(
+        world,
+        model,
+        planner,
+        updater,
+        seed,
+        config,
+        &mut |_, _, _| {},
+    )
+}
+
+/// What the agent saw of an episode, step by step: the action it took, the observation that
+/// followed and the reward (the history a robot logs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct History<O> {
+    /// `(action, observation, reward)` per step, in order; the last step's observation is the
+    /// world's even when the step ended the episode.
+    pub steps: Vec<(usize, O, f64)>,
+}
+
+/// An episode's record and its [`History`].
+pub type WithHistory<S, O> = (EpisodeResult<S>, History<O>);
+
+/// [`run_episode`], also returning the episode's [`History`] (what a robot's log of it
+/// holds): the same episode, step for step.
+///
+/// # Errors
+/// As [`run_episode`].
+pub fn run_episode_with_history<W, P, Pl, U>(
+    world: &W,
+    model: &P,
+    planner: &mut Pl,
+    updater: &mut U,
+    seed: u64,
+    config: &SimConfig,
+) -> Result<WithHistory<W::State, W::Obs>>
+where
+    W: Pomdp,
+    P: Pomdp<Obs = W::Obs>,
+    Pl: Planner<P>,
+    U: BeliefUpdater<P>,
+{
+    let mut steps = Vec::new();
+    let result = run_recorded(
+        world,
+        model,
+        planner,
+        updater,
+        seed,
+        config,
+        &mut |a, o, r| {
+            steps.push((a, *o, r));
+        },
+    )?;
+    Ok((result, History { steps }))
+}
+
+/// The episode of [`run_episode`], telling `on_step` each step's action, observation and
+/// reward.
+fn run_recorded<W, P, Pl, U>(
+    world: &W,
+    model: &P,
+    planner: &mut Pl,
+    updater: &mut U,
+    seed: u64,
+    config: &SimConfig,
+    on_step: &mut dyn FnMut(usize, &W::Obs, f64),
+) -> Result<EpisodeResult<W::State>>
+where
+    W: Pomdp,
+    P: Pomdp<Obs = W::Obs>,
+    Pl: Planner<P>,
+    U: BeliefUpdater<P>,
+{
     config.validate()?;
     let discount = world.discount();
     if !(discount > 0.0 && discount <= 1.0) {
@@ -310,6 +384,7 @@ where
                 reward: out.reward,
             });
         }
+        on_step(info.action, &out.obs, out.reward);
         result.discounted_return += disc * out.reward;
         result.total_reward += out.reward;
         disc *= discount;

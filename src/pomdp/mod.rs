@@ -34,7 +34,8 @@ pub use belief::{
     BeliefUpdater, ExactUpdater, MAX_FILTER_PARTICLES, ParticleBelief, ParticleFilter,
 };
 pub use episode::{
-    EpisodeResult, MAX_EPISODE_STEPS, PlannerSeeds, SimConfig, Termination, run_episode,
+    EpisodeResult, History, MAX_EPISODE_STEPS, PlannerSeeds, SimConfig, Termination, WithHistory,
+    run_episode, run_episode_with_history,
 };
 pub use evaluation::{
     EvalConfig, Evaluation, MAX_EPISODES, MAX_HISTOGRAM_BINS, MAX_RECORD_BYTES, evaluate,

@@ -83,10 +83,10 @@ fn brute_force(stay: f64, steps: &[(bool, bool)]) -> f64 {
 }
 
 fn episode(steps: &[(bool, bool)]) -> Episode<bool, bool> {
-    Episode {
-        steps: steps.iter().map(|(a, z)| LoggedStep::new(*a, *z)).collect(),
-        end: EpisodeEnd::Truncated,
-    }
+    Episode::new(
+        steps.iter().map(|(a, z)| LoggedStep::new(*a, *z)).collect(),
+        EpisodeEnd::Truncated,
+    )
 }
 
 #[test]
@@ -193,11 +193,8 @@ fn a_seen_switch_gives_the_counting_estimate() {
             })
             .collect::<Result<Vec<_>>>()
             .unwrap();
-        log.push(&Episode {
-            steps,
-            end: EpisodeEnd::Truncated,
-        })
-        .unwrap();
+        log.push(&Episode::new(steps, EpisodeEnd::Truncated))
+            .unwrap();
     }
     let truth = stay_params(0.5);
     let problem =
@@ -402,10 +399,7 @@ fn bad_logs_are_named_errors() {
     // An empty episode, and an empty log.
     let mut log = EpisodeLog::<bool, bool>::new();
     let e = log
-        .push(&Episode {
-            steps: vec![],
-            end: EpisodeEnd::Terminal,
-        })
+        .push(&Episode::new(vec![], EpisodeEnd::Terminal))
         .unwrap_err();
     assert!(
         e.to_string().contains("episode #0") && e.to_string().contains("no steps"),
@@ -435,13 +429,13 @@ fn bad_logs_are_named_errors() {
     // A seen site the model lacks: named with its episode and step.
     let mut log = EpisodeLog::<bool, bool>::new();
     log.push(&episode(&[(true, true)])).unwrap();
-    log.push(&Episode {
-        steps: vec![
+    log.push(&Episode::new(
+        vec![
             LoggedStep::new(true, true),
             LoggedStep::new(true, true).seen("flare", true).unwrap(),
         ],
-        end: EpisodeEnd::Truncated,
-    })
+        EpisodeEnd::Truncated,
+    ))
     .unwrap();
     let e = episodes::fit_episodes(&world, learner, &log, &cfg).unwrap_err();
     assert!(
@@ -451,10 +445,10 @@ fn bad_logs_are_named_errors() {
     // An episode of probability zero: a terminal end where the problem never ends.
     let mut log = EpisodeLog::<bool, bool>::new();
     log.push(&episode(&[(true, true)])).unwrap();
-    log.push(&Episode {
-        steps: vec![LoggedStep::new(true, false), LoggedStep::new(false, true)],
-        end: EpisodeEnd::Terminal,
-    })
+    log.push(&Episode::new(
+        vec![LoggedStep::new(true, false), LoggedStep::new(false, true)],
+        EpisodeEnd::Terminal,
+    ))
     .unwrap();
     let e = episodes::fit_episodes(&world, learner, &log, &cfg).unwrap_err();
     assert!(
@@ -591,4 +585,87 @@ fn restarts_give_the_same_fits_on_one_thread_and_two() {
     assert_eq!(one.quantities, two.quantities);
     // The restarts start apart: their first losses differ.
     assert_ne!(one.fits[0].losses[0], one.fits[1].losses[0]);
+}
+
+/// A planner that tosses a coin (the seed's bit): the randomised experiment.
+struct Coin;
+
+impl<P: cardespot::pomdp::Pomdp> cardespot::pomdp::Planner<P> for Coin {
+    fn plan(
+        &mut self,
+        _model: &P,
+        _belief: &cardespot::pomdp::ParticleBelief<P::State>,
+        seed: u64,
+    ) -> Result<cardespot::pomdp::PlanInfo> {
+        Ok(cardespot::pomdp::PlanInfo::new(((seed >> 17) & 1) as usize))
+    }
+}
+
+#[test]
+fn a_planner_s_logs_are_interventions_and_identify_doing() {
+    use cardespot::pomdp::{ExactUpdater, SimConfig};
+    let problem = CausalProblem::new(|d: &bool| bandit_truth(*d))
+        .action::<bool>("a")
+        .observation::<bool>("y")
+        .reward(|_, _, next: &bool| f64::from(u8::from(*next)))
+        .terminal(|d: &bool| *d)
+        .initial_belief([(false, 1.0)])
+        .discount(0.9);
+    // The world acts on the planner's choice: do(A = a), u drawn afresh.
+    let world = problem.interventional().tabulate([false]).unwrap();
+    let mut log = EpisodeLog::new();
+    for seed in 0..20_000 {
+        let ep = episodes::log_planned_episode::<bool, _, _, _, _>(
+            &world,
+            &world,
+            &mut Coin,
+            &mut ExactUpdater::new(),
+            seed,
+            &SimConfig::default(),
+        )
+        .unwrap();
+        assert_eq!(ep.actions, episodes::Actions::Intervened);
+        log.push(&ep).unwrap();
+    }
+    // The JSON line says where the actions came from, and reads back the same.
+    let format = LogFormat::of(&problem);
+    let mut text = Vec::new();
+    let first = log.episodes().next().unwrap().0;
+    episodes::write_jsonl(&mut text, &format, &first).unwrap();
+    assert!(String::from_utf8_lossy(&text).contains("\"actions\":\"intervened\""));
+    let back: EpisodeLog<bool, bool> = episodes::read_jsonl(&text[..], &format).unwrap();
+    assert_eq!(back.episodes().next().unwrap().0, first);
+    let cfg = MapConfig::default()
+        .steps(2000)
+        .adam(AdamConfig::default().lr(0.05));
+    let id = episodes::identify(
+        &problem,
+        |d: &bool| bandit::<Var>(*d),
+        &log,
+        &cfg,
+        &IdentifyConfig::default().restarts(4),
+        bandit_quantities,
+    )
+    .unwrap();
+    // u never logged, but the actions were randomised: doing is identified (a randomised
+    // experiment), the reflex, and so seeing, is not (the log never shows it acting).
+    for (a, truth) in [(0, 0.4), (1, 0.5)] {
+        let doing = id
+            .quantities
+            .iter()
+            .find(|q| q.name == format!("P(y | do(a = {a}))"))
+            .unwrap();
+        eprintln!("{doing:?}");
+        assert!(doing.identified, "{doing:?}");
+        assert!(
+            (doing.best - truth).abs() < 4.0 * doing.se,
+            "{doing:?} vs {truth}"
+        );
+        let seeing = id
+            .quantities
+            .iter()
+            .find(|q| q.name == format!("P(y | a = {a})"))
+            .unwrap();
+        assert!(!seeing.identified, "{seeing:?}");
+    }
 }

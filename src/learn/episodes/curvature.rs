@@ -5,8 +5,8 @@
 
 use crate::effects::ModelInfo;
 use crate::error::Result;
-use crate::learn::episodes::fit::{EpisodeFit, empty_state, evaluate, start_belief};
 use crate::learn::episodes::bounds::{LearnerStep, LoggedProblem};
+use crate::learn::episodes::fit::{EpisodeFit, empty_state, evaluate, start_belief};
 use crate::learn::episodes::forward::Forward;
 use crate::learn::episodes::log::EpisodeLog;
 use crate::learn::episodes::tables::StepTables;

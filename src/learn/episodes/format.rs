@@ -11,7 +11,8 @@
 //! observation is `"observation"`), optionally `"reward"`, and any other site seen at that
 //! step under the names declared with [`LogFormat::column`]. A category is written by its
 //! label (`"Treat"`), a boolean as `true`/`false`, a number as a number. `end` is
-//! `"terminal"` or `"truncated"`.
+//! `"terminal"` or `"truncated"`; an episode whose actions were chosen from outside the SCM
+//! (a planner's) has `"actions":"intervened"` (without it, they are `"observed"`).
 
 use std::io::{BufRead, Write};
 
@@ -20,7 +21,7 @@ use serde_json::{Map, Value as Json};
 use crate::causal::CausalStep;
 use crate::effects::{AddrKey, Assignment};
 use crate::error::{Error, Result};
-use crate::learn::episodes::log::{Episode, EpisodeEnd, EpisodeLog, LoggedStep};
+use crate::learn::episodes::log::{Actions, Episode, EpisodeEnd, EpisodeLog, LoggedStep};
 use crate::pomdp::Continuous;
 use crate::value::{Category, Value};
 
@@ -165,10 +166,10 @@ type Parse = fn(&Json) -> Option<Value>;
 ///     .initial_belief([(false, 1.0)])
 ///     .discount(0.9);
 /// let format = LogFormat::of(&problem).column::<bool>("u");
-/// let ep = Episode {
-///     steps: vec![LoggedStep::new(true, true).reward(1.0).seen("u", false)?],
-///     end: EpisodeEnd::Terminal,
-/// };
+/// let ep = Episode::new(
+///     vec![LoggedStep::new(true, true).reward(1.0).seen("u", false)?],
+///     EpisodeEnd::Terminal,
+/// );
 /// let mut text = Vec::new();
 /// episodes::write_jsonl(&mut text, &format, &ep)?;
 /// assert_eq!(
@@ -323,9 +324,24 @@ pub fn write_jsonl<W: Write, A: LogValue, O: LogValue>(
             EpisodeEnd::Truncated => "truncated",
         }),
     );
+    if episode.actions == Actions::Intervened {
+        line.insert("actions".into(), Json::from("intervened"));
+    }
     let text = serde_json::to_string(&Json::Object(line))
         .map_err(|e| Error::InvalidQuery(format!("writing an episode: {e}")))?;
     writeln!(out, "{text}").map_err(|e| Error::InvalidQuery(format!("writing an episode: {e}")))
+}
+
+fn read_actions(j: Option<&Json>, at: &dyn Fn() -> String) -> Result<Actions> {
+    match j.map(|j| j.as_str()) {
+        None | Some(Some("observed")) => Ok(Actions::Observed),
+        Some(Some("intervened")) => Ok(Actions::Intervened),
+        Some(_) => Err(Error::InvalidQuery(format!(
+            "{}: `actions` must be \"observed\" or \"intervened\", got {}",
+            at(),
+            j.map_or(String::new(), ToString::to_string)
+        ))),
+    }
 }
 
 fn read_end(j: Option<&Json>, at: &dyn Fn() -> String) -> Result<EpisodeEnd> {
@@ -377,6 +393,7 @@ where
         let mut episode = Episode {
             steps: Vec::with_capacity(steps.len()),
             end,
+            actions: read_actions(obj.get("actions"), &at_line)?,
         };
         for (t, s) in steps.iter().enumerate() {
             let at = || format!("line {}, step {t}", n + 1);
@@ -394,8 +411,9 @@ where
 /// Reads a log from CSV: a header row, then one row per step, the rows of an episode
 /// consecutive and in order under the same `episode` id. The columns are `episode`, the
 /// action's and the observation's keys, and optionally `reward`, `end` (`terminal` or
-/// `truncated` on an episode's last row; without the column, every episode ends terminal) and
-/// the format's declared sites. An empty cell is a value not logged. Cells are split at commas
+/// `truncated` on an episode's last row; without the column, every episode ends terminal),
+/// `actions` (`observed` or `intervened`, on an episode's first row) and the format's declared
+/// sites. An empty cell is a value not logged. Cells are split at commas
 /// (no quoting): category labels, numbers and `true`/`false`.
 ///
 /// # Errors
@@ -419,6 +437,7 @@ where
         ));
     };
     let end_col = names.iter().position(|c| c == "end");
+    let actions_col = names.iter().position(|c| c == "actions");
     let mut log = EpisodeLog::new();
     let mut current: Option<(String, Episode<A, O>, EpisodeEnd)> = None;
     let flush = |cur: Option<(String, Episode<A, O>, EpisodeEnd)>, log: &mut EpisodeLog<A, O>| {
@@ -446,7 +465,7 @@ where
         let id = cells[id_col].to_string();
         let mut obj = Map::new();
         for (i, (name, cell)) in names.iter().zip(&cells).enumerate() {
-            if i == id_col || Some(i) == end_col || cell.is_empty() {
+            if i == id_col || Some(i) == end_col || Some(i) == actions_col || cell.is_empty() {
                 continue;
             }
             let j = match *cell {
@@ -464,6 +483,10 @@ where
             None | Some("") => EpisodeEnd::Terminal,
             Some(e) => read_end(Some(&Json::from(e)), &at)?,
         };
+        let actions = match actions_col.map(|c| cells[c]) {
+            None | Some("") => Actions::Observed,
+            Some(a) => read_actions(Some(&Json::from(a)), &at)?,
+        };
         match &mut current {
             Some((cid, ep, cend)) if *cid == id => {
                 ep.steps.push(step);
@@ -476,6 +499,7 @@ where
                     Episode {
                         steps: vec![step],
                         end,
+                        actions,
                     },
                     end,
                 ));

@@ -19,9 +19,9 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::learn::episodes::bounds::{LearnerStep, LoggedProblem};
 use crate::learn::episodes::curvature::standard_errors;
 use crate::learn::episodes::fit::{EpisodeFit, fit_from};
-use crate::learn::episodes::bounds::{LearnerStep, LoggedProblem};
 use crate::learn::episodes::log::EpisodeLog;
 use crate::learn::map::MapConfig;
 use crate::learn::params::Params;

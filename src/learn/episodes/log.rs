@@ -20,6 +20,18 @@ pub enum EpisodeEnd {
     Truncated,
 }
 
+/// Where a logged episode's actions came from, which decides what they say.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Actions {
+    /// The step's own action site drew them (the logging policy is the SCM's reflex): the log
+    /// is observational, and an action is evidence about whatever drove it (a confounder).
+    #[default]
+    Observed,
+    /// They were chosen from outside the SCM (a planner, an experimenter): each is
+    /// do(A = a), cut from the reflex, evidence of nothing but itself.
+    Intervened,
+}
+
 /// One logged step: the action taken, the reading that followed, the reward if it was logged,
 /// and any other site of the step that was seen (a survey sensor, a state component).
 ///
@@ -65,13 +77,26 @@ impl<A, O> LoggedStep<A, O> {
     }
 }
 
-/// One logged episode: its steps in order and how it ended.
+/// One logged episode: its steps in order, how it ended, and where its actions came from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Episode<A, O> {
     /// The steps, the first from the initial belief.
     pub steps: Vec<LoggedStep<A, O>>,
     /// How it ended.
     pub end: EpisodeEnd,
+    /// Where the actions came from.
+    pub actions: Actions,
+}
+
+impl<A, O> Episode<A, O> {
+    /// An episode whose actions the step's own action site drew ([`Actions::Observed`]).
+    pub fn new(steps: Vec<LoggedStep<A, O>>, end: EpisodeEnd) -> Self {
+        Episode {
+            steps,
+            end,
+            actions: Actions::Observed,
+        }
+    }
 }
 
 /// A distinct logged step, with whether its successor must be terminal.
@@ -80,6 +105,8 @@ pub(crate) struct DistinctStep<A, O> {
     pub(crate) step: LoggedStep<A, O>,
     /// Whether the successor must be terminal (the last step of a terminal episode) or must not.
     pub(crate) ends: bool,
+    /// Whether the action was chosen from outside (do), not drawn by the action site.
+    pub(crate) intervened: bool,
     /// The first episode (in the order pushed) and step where it was seen, for messages.
     pub(crate) first_seen: (u64, usize),
 }
@@ -106,10 +133,10 @@ pub const MAX_EPISODES: u64 = 1 << 48;
 /// use cardespot::learn::episodes::{Episode, EpisodeEnd, EpisodeLog, LoggedStep};
 ///
 /// let mut log = EpisodeLog::<bool, bool>::new();
-/// let ep = Episode {
-///     steps: vec![LoggedStep::new(true, false), LoggedStep::new(false, true).reward(1.0)],
-///     end: EpisodeEnd::Terminal,
-/// };
+/// let ep = Episode::new(
+///     vec![LoggedStep::new(true, false), LoggedStep::new(false, true).reward(1.0)],
+///     EpisodeEnd::Terminal,
+/// );
 /// log.push(&ep)?;
 /// log.push(&ep)?;
 /// assert_eq!((log.len(), log.distinct()), (2, 1));
@@ -192,8 +219,9 @@ impl<A: Clone + std::fmt::Debug, O: Clone + std::fmt::Debug> EpisodeLog<A, O> {
                 )));
             }
             let ends = t == last && episode.end == EpisodeEnd::Terminal;
+            let intervened = episode.actions == Actions::Intervened;
             let key = format!(
-                "{:?}|{:?}|{:?}|{:?}|{ends}",
+                "{:?}|{:?}|{:?}|{:?}|{ends}|{intervened}",
                 step.action,
                 step.obs,
                 step.reward.map(f64::to_bits),
@@ -204,6 +232,7 @@ impl<A: Clone + std::fmt::Debug, O: Clone + std::fmt::Debug> EpisodeLog<A, O> {
                 self.steps.push(DistinctStep {
                     step: step.clone(),
                     ends,
+                    intervened,
                     first_seen: (number, t),
                 });
                 next
@@ -247,7 +276,7 @@ impl<A: Clone + std::fmt::Debug, O: Clone + std::fmt::Debug> EpisodeLog<A, O> {
     /// The distinct episodes with their counts, each rebuilt as an [`Episode`].
     pub fn episodes(&self) -> impl Iterator<Item = (Episode<A, O>, u64)> + '_ {
         self.episodes.iter().map(|e| {
-            let last = self.steps[*e.steps.last().expect("episodes have steps") as usize].ends;
+            let last = &self.steps[*e.steps.last().expect("episodes have steps") as usize];
             (
                 Episode {
                     steps: e
@@ -255,10 +284,15 @@ impl<A: Clone + std::fmt::Debug, O: Clone + std::fmt::Debug> EpisodeLog<A, O> {
                         .iter()
                         .map(|i| self.steps[*i as usize].step.clone())
                         .collect(),
-                    end: if last {
+                    end: if last.ends {
                         EpisodeEnd::Terminal
                     } else {
                         EpisodeEnd::Truncated
+                    },
+                    actions: if last.intervened {
+                        Actions::Intervened
+                    } else {
+                        Actions::Observed
                     },
                 },
                 e.count,

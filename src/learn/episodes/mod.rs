@@ -66,5 +66,5 @@ pub use format::{
     LogFormat, LogValue, OBSERVATION_KEY, REWARD_KEY, read_csv, read_jsonl, write_jsonl,
 };
 pub use identify::{Identification, IdentifyConfig, Quantity, identify};
-pub use log::{Episode, EpisodeEnd, EpisodeLog, LoggedStep, MAX_EPISODES};
-pub use simulate::{LogConfig, log_episode, log_episodes};
+pub use log::{Actions, Episode, EpisodeEnd, EpisodeLog, LoggedStep, MAX_EPISODES};
+pub use simulate::{LogConfig, log_episode, log_episodes, log_planned_episode};

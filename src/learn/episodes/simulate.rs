@@ -1,14 +1,18 @@
-//! Logging episodes of a causal problem as its own SCM plays them: the action is whatever the
-//! step's action site draws (the reflex, the logging policy), nothing intervened, so the log
-//! is observational data, confounded where the SCM is.
+//! Logging episodes: as a causal problem's own SCM plays them (the action is whatever the
+//! step's action site draws, the reflex: observational data, confounded where the SCM is), or
+//! as a planner plays them in a world (the actions chosen from outside: interventional data).
 
 use rand::RngExt;
 
 use crate::causal::CausalStep;
 use crate::error::{Error, Result};
 use crate::learn::episodes::format::LogValue;
-use crate::learn::episodes::log::{Episode, EpisodeEnd, LoggedStep};
+use crate::learn::episodes::log::{Actions, Episode, EpisodeEnd, LoggedStep};
+use crate::pomdp::{
+    BeliefUpdater, Planner, Pomdp, SimConfig, Termination, run_episode_with_history,
+};
 use crate::rng::{derive_seed, keys, stream};
+use crate::value::Category;
 
 /// What [`log_episodes`] records.
 #[derive(Clone, Debug, PartialEq)]
@@ -153,7 +157,7 @@ where
         }
         state = next;
     }
-    Ok(Episode { steps, end })
+    Ok(Episode::new(steps, end))
 }
 
 /// Episodes `0..n` of [`log_episode`], in order (each a function of the seed and its number
@@ -171,4 +175,55 @@ where
     P::Obs: LogValue,
 {
     (0..n).map(move |i| log_episode(problem, i, cfg))
+}
+
+/// Logs the episode a planner plays in `world` (the true system: a causal problem's
+/// interventional model, a robot's simulator) with seed `seed`, as
+/// [`run_episode`](crate::pomdp::run_episode) plays it: its actions (as values of `A`, the
+/// problem's action type, by index), observations and rewards. The planner chose the actions
+/// from outside the SCM, so the episode is [`Actions::Intervened`]: the learner reads each as
+/// do(A = a). It ends [`EpisodeEnd::Terminal`] when the world reached a terminal state, and
+/// is truncated otherwise (the step limit, a depleted belief).
+///
+/// # Errors
+/// As [`run_episode`](crate::pomdp::run_episode); [`Error::InvalidQuery`] for an action
+/// index `A` has no value for.
+pub fn log_planned_episode<A, W, P, Pl, U>(
+    world: &W,
+    model: &P,
+    planner: &mut Pl,
+    updater: &mut U,
+    seed: u64,
+    sim: &SimConfig,
+) -> Result<Episode<A, W::Obs>>
+where
+    A: Category,
+    W: Pomdp,
+    P: Pomdp<Obs = W::Obs>,
+    Pl: Planner<P>,
+    U: BeliefUpdater<P>,
+{
+    let (result, history) = run_episode_with_history(world, model, planner, updater, seed, sim)?;
+    let steps = history
+        .steps
+        .into_iter()
+        .map(|(a, obs, r)| {
+            let action = A::from_index(a).ok_or_else(|| {
+                Error::InvalidQuery(format!(
+                    "the planner took action {a}, which the action type {} has no value for",
+                    A::TYPE_NAME
+                ))
+            })?;
+            Ok(LoggedStep::new(action, obs).reward(r))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Episode {
+        steps,
+        end: if result.termination == Termination::Terminal {
+            EpisodeEnd::Terminal
+        } else {
+            EpisodeEnd::Truncated
+        },
+        actions: Actions::Intervened,
+    })
 }

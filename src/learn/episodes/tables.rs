@@ -1,13 +1,14 @@
 //! The step's weights as the forward algorithm asks for them: from a hidden state s under a
 //! logged step e, every successor s′ with w(s, e, s′) = P(s′, e | s), found by enumerating the
-//! step SCM conditioned on e (its latent sites summed out), on the tape; each (s, e) once per
+//! step SCM conditioned on e (its latent sites summed out; an action chosen from outside is
+//! do(A = a) instead, so that it says nothing of the reflex or what drives it), on the tape; each (s, e) once per
 //! learner step, however many episodes pass through it.
 
 use ahash::AHashMap;
 use smallvec::SmallVec;
 
 use crate::causal::CausalStep;
-use crate::effects::handlers::ConditionHandler;
+use crate::effects::handlers::{ConditionHandler, InterveneHandler};
 use crate::effects::visits::{Resolved, check_visited};
 use crate::effects::{AddrKey, Assignment, Enumerator, Graph, Model, ModelInfo, Visits};
 use crate::error::{Error, Result};
@@ -21,10 +22,13 @@ use crate::learn::tape::Var;
 use crate::real::Real;
 use crate::value::Value;
 
-/// A logged step as evidence for the step SCM.
+/// A logged step as evidence for the step SCM, and the action as an intervention when it was
+/// chosen from outside.
 struct Prepared {
     evidence: Assignment,
     resolved: Resolved,
+    intervention: Assignment,
+    intervention_resolved: Resolved,
     /// Whether every site it names was seen visited (checked on its first table).
     checked: bool,
 }
@@ -85,10 +89,16 @@ where
         let mut prepared = Vec::with_capacity(log.steps.len());
         for d in &log.steps {
             let mut evidence = Assignment::new();
-            evidence.insert(
+            let mut intervention = Assignment::new();
+            let action = (
                 AddrKey::parse(problem.action_site())?,
                 d.step.action.site_value(),
             );
+            if d.intervened {
+                intervention.insert(action.0, action.1);
+            } else {
+                evidence.insert(action.0, action.1);
+            }
             if let Some(z) = problem.observation_site() {
                 evidence.insert(AddrKey::parse(z)?, d.step.obs.site_value());
             }
@@ -100,15 +110,17 @@ where
             }
             evidence
                 .check_names(graph, "episode log")
+                .and_then(|()| intervention.check_names(graph, "episode log"))
                 .map_err(|e| Error::InEpisode {
                     episode: d.first_seen.0,
                     step: d.first_seen.1,
                     source: Box::new(e),
                 })?;
-            let resolved = Resolved::new(&evidence, graph);
             prepared.push(Prepared {
+                resolved: Resolved::new(&evidence, graph),
                 evidence,
-                resolved,
+                intervention_resolved: Resolved::new(&intervention, graph),
+                intervention,
                 checked: false,
             });
         }
@@ -182,6 +194,7 @@ where
         let query = Query::begin(&model)?;
         let prep = &self.prepared[k as usize];
         let visits = Visits::new(crate::cast::id32(prep.evidence.len()));
+        let intervened = Visits::new(crate::cast::id32(prep.intervention.len()));
         let mut e = Enumerator::<Var>::new();
         let mut found: SmallVec<[(P::State, Var); 16]> = SmallVec::new();
         while e.next_path(self.max_paths)? {
@@ -191,8 +204,14 @@ where
                     state: &mut self.params,
                     next: &mut e,
                 };
-                let mut h =
+                let observed =
                     ConditionHandler::new(&prep.evidence, &prep.resolved, visits.next_run(), ph);
+                let mut h = InterveneHandler::new(
+                    &prep.intervention,
+                    &prep.intervention_resolved,
+                    intervened.next_run(),
+                    observed,
+                );
                 model.run_in(query.next_run(), &mut h)
             };
             let Some(next) = e.visited.finish(result)? else {
@@ -219,6 +238,12 @@ where
         if !self.prepared[k as usize].checked {
             let prep = &self.prepared[k as usize];
             check_visited(&prep.evidence, visits.log(), self.graph, "episode log")?;
+            check_visited(
+                &prep.intervention,
+                intervened.log(),
+                self.graph,
+                "episode log",
+            )?;
             self.prepared[k as usize].checked = true;
         }
         if !self.own_checked {
