@@ -175,16 +175,21 @@ pub(crate) fn ward_problem(
         .observation::<Reading>("z")
         .reward(move |_: &Patient, a: Care, next: &Patient| w.reward(a, next))
         .terminal(Ward::ends)
-        .initial_belief([(false, 2.0 / 3.0), (true, 1.0 / 3.0)].map(|(flare, p)| {
-            let s = Patient {
-                hour: 0,
-                condition: Condition::Stable,
-                flare,
-            };
-            (s, p)
-        }))
+        .initial_belief(admission())
         .discount(0.95)
         .reward_range(-32.0, 19.0)
+}
+
+/// The admission: stable at the start of the watch, in a flare with probability 1/3.
+pub(crate) fn admission() -> [(Patient, f64); 2] {
+    [(false, 2.0 / 3.0), (true, 1.0 / 3.0)].map(|(flare, p)| {
+        let s = Patient {
+            hour: 0,
+            condition: Condition::Stable,
+            flare,
+        };
+        (s, p)
+    })
 }
 
 /// P(flare) under a belief over patients.
