@@ -50,6 +50,8 @@ pub(crate) struct Forward {
     /// β̂ₜ₊₁ and β̂ₜ by state.
     beta_next: Vec<f64>,
     beta: Vec<f64>,
+    /// The current belief (kept for its memory between episodes).
+    belief: Vec<(u32, f64)>,
 }
 
 impl Forward {
@@ -68,11 +70,27 @@ impl Forward {
         self.trail.clear();
         self.norms.clear();
         let mut ll = 0.0;
-        // The current belief is the trail's last segment (its tables filled in below).
-        let mut belief: Vec<(u32, f64)> = start.to_vec();
+        let mut belief = std::mem::take(&mut self.belief);
+        belief.clear();
+        belief.extend_from_slice(start);
+        let out = self.steps(w, &mut belief, steps, count, &mut ll);
+        self.belief = belief;
+        out.map(|r| r.map(|()| ll))
+    }
+
+    /// The steps of [`run`](Self::run) from `belief`, adding to `ll`.
+    fn steps<W: Weights>(
+        &mut self,
+        w: &mut W,
+        belief: &mut Vec<(u32, f64)>,
+        steps: &[u32],
+        count: Option<f64>,
+        ll: &mut f64,
+    ) -> Result<std::result::Result<(), Impossible>> {
         for (t, &e) in steps.iter().enumerate() {
-            self.starts.push(self.trail.len());
-            for &(s, a) in &belief {
+            let first = self.trail.len();
+            self.starts.push(first);
+            for &(s, a) in belief.iter() {
                 let table = w.table(s, e)?;
                 self.trail.push((s, a, table));
             }
@@ -81,7 +99,7 @@ impl Forward {
                 self.acc.resize(n, 0.0);
             }
             self.touched.clear();
-            for &(_, a, table) in &self.trail[self.starts[t]..] {
+            for &(_, a, table) in &self.trail[first..] {
                 let (next, weight) = w.entries(table);
                 for (s2, x) in next.iter().zip(weight) {
                     let slot = &mut self.acc[*s2 as usize];
@@ -98,8 +116,14 @@ impl Forward {
                 }
                 return Ok(Err(Impossible { step: t }));
             }
-            self.norms.push(c);
-            ll += c.ln();
+            *ll += c.ln();
+            if count.is_none() {
+                // Scoring alone keeps no history: one belief whatever the episode's length.
+                self.trail.clear();
+                self.starts.clear();
+            } else {
+                self.norms.push(c);
+            }
             belief.clear();
             for s in &self.touched {
                 let slot = &mut self.acc[*s as usize];
@@ -110,9 +134,9 @@ impl Forward {
             }
         }
         if let Some(count) = count {
-            self.backward(w, &belief, count);
+            self.backward(w, belief, count);
         }
-        Ok(Ok(ll))
+        Ok(Ok(()))
     }
 
     /// The backward pass: from β̂ = 1 on the final belief, the adjoints of every weight used.
