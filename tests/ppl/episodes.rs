@@ -389,6 +389,15 @@ fn logs_round_trip_through_json_lines_and_csv() {
     assert_eq!(eps[1].0.steps[0].reward, None);
 }
 
+/// A switch that stays off, whose reflex never presses while it is off.
+#[model]
+fn stuck<R: Real>(u: bool) -> bool {
+    let next = sample!(Bernoulli::with_prob(R::from_f64(if u { 1.0 } else { 0.0 }))?);
+    let a = sample!(Bernoulli::with_prob(R::from_f64(if next { 0.5 } else { 0.0 }))?);
+    let z = sample!(Bernoulli::with_prob(R::from_f64(0.5))?);
+    next
+}
+
 #[test]
 fn bad_logs_are_named_errors() {
     let truth = stay_params(0.9);
@@ -455,6 +464,23 @@ fn bad_logs_are_named_errors() {
         matches!(&e, Error::InEpisode { episode: 1, step: 1, source } if matches!(**source, Error::ZeroEvidence { .. })),
         "{e:?}"
     );
+    // An action the step can never take (its reflex never presses when the switch is off, and
+    // the switch is off for good): the episode and step are named.
+    let never = CausalProblem::new(|u: &bool| stuck(*u))
+        .action::<bool>("a")
+        .observation::<bool>("z")
+        .reward(|_, _, _| 0.0)
+        .initial_belief([(false, 1.0)])
+        .discount(0.9);
+    let mut log = EpisodeLog::<bool, bool>::new();
+    log.push(&episode(&[(false, true), (false, false)])).unwrap();
+    log.push(&episode(&[(false, true), (true, false)])).unwrap();
+    let e = episodes::fit_episodes(&never, |u: &bool| stuck::<Var>(*u), &log, &cfg).unwrap_err();
+    assert!(
+        matches!(&e, Error::InEpisode { episode: 1, step: 1, source } if matches!(**source, Error::ZeroEvidence { .. })),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("action true"), "{e}");
     // A mini-batch is refused by name.
     let mut log = EpisodeLog::<bool, bool>::new();
     log.push(&episode(&[(true, true)])).unwrap();

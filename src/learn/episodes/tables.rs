@@ -197,6 +197,9 @@ where
         let intervened = Visits::new(crate::cast::id32(prep.intervention.len()));
         let mut e = Enumerator::<Var>::new();
         let mut found: SmallVec<[(P::State, Var); 16]> = SmallVec::new();
+        // Whether some path ran to the end: only then do its visits say which sites the step
+        // has (a path cut short by impossible evidence never reaches the later ones).
+        let mut completed = false;
         while e.next_path(self.max_paths)? {
             self.params.cursor = 0;
             let result = {
@@ -217,6 +220,7 @@ where
             let Some(next) = e.visited.finish(result)? else {
                 continue;
             };
+            completed = true;
             if problem.is_terminal(&next) != d.ends {
                 continue;
             }
@@ -235,7 +239,7 @@ where
             }
             found.push((next, e.log_joint));
         }
-        if !self.prepared[k as usize].checked {
+        if completed && !self.prepared[k as usize].checked {
             let prep = &self.prepared[k as usize];
             check_visited(&prep.evidence, visits.log(), self.graph, "episode log")?;
             check_visited(
@@ -246,7 +250,7 @@ where
             )?;
             self.prepared[k as usize].checked = true;
         }
-        if !self.own_checked {
+        if completed && !self.own_checked {
             query.check_visited()?;
             self.own_checked = true;
         }
