@@ -21,6 +21,9 @@ use cardespot::causal::CausalStep;
 use cardespot::learn::episodes::{self, EpisodeLog, IdentifyConfig, LogConfig, LogFormat};
 use cardespot::learn::tape::Var;
 use cardespot::learn::{AdamConfig, MapConfig};
+use cardespot::pomdp::{
+    ExactUpdater, FinitePomdp, ParticleBelief, PlanInfo, Planner, Pomdp, SimConfig,
+};
 use clap::Parser;
 use model::{Care, Patient, Reading, Ward, ward_problem};
 
@@ -70,37 +73,72 @@ fn main() -> Result<()> {
     let car = world.interventional().tabulate(Ward::states())?;
     let oar = world.observational().tabulate(Ward::states())?;
     println!(
-        "The ward, learned from its logs: {} episodes logged under the robot's reflex in the \
-         true ward (actions, monitor readings, rewards; the condition and the flare never \
-         logged), the step SCM learned by the forward algorithm, {} fits of {} Adam steps \
-         (lr {}).",
+        "The ward, learned from its logs: {} episodes logged in the true ward (actions, monitor \
+         readings, rewards; the condition and the flare never logged), the step SCM learned by \
+         the forward algorithm, {} fits of {} Adam steps (lr {}).",
         args.episodes, args.restarts, args.steps, args.lr
     );
     let truth = report::Truth::new(&w, &car, &oar, &args)?;
-    for share in [0.0, args.survey] {
-        run(&w, &world, share, &truth, &args)?;
+    for source in [
+        Source::Reflex { share: 0.0 },
+        Source::Reflex { share: args.survey },
+        Source::Coin,
+    ] {
+        run(&w, &world, &car, source, &truth, &args)?;
     }
     Ok(())
 }
 
-/// Logs, learns, identifies and plans with the flare seen in a share `share` of the episodes.
-fn run(
+/// Who chose the logged actions, and what else the log saw.
+#[derive(Clone, Copy, Debug)]
+enum Source {
+    /// The robot's reflex (observational data), the flare seen by a survey in a share of the
+    /// episodes.
+    Reflex { share: f64 },
+    /// A coin tossed every hour (a randomised trial: interventional data), the flare never
+    /// seen.
+    Coin,
+}
+
+/// A planner that tosses a coin every hour (the seed's bit): the randomised trial.
+struct Coin;
+
+impl<P: Pomdp> Planner<P> for Coin {
+    fn plan(&mut self, _: &P, _: &ParticleBelief<P::State>, seed: u64) -> Result<PlanInfo> {
+        Ok(PlanInfo::new(((seed >> 17) & 1) as usize))
+    }
+}
+
+/// Logs, learns, identifies and plans with the episodes of `source`.
+fn run<W>(
     w: &Ward,
     world: &impl CausalStep<State = Patient, Action = Care, Obs = Reading>,
-    share: f64,
+    true_ward: &W,
+    source: Source,
     truth: &report::Truth,
     args: &Args,
-) -> Result<()> {
+) -> Result<()>
+where
+    W: FinitePomdp<State = Patient, Obs = Reading>,
+{
     println!(
-        "\n== The flare {} ==",
-        if share == 0.0 {
-            "never logged".to_string()
-        } else {
-            format!("seen by a survey in {:.0}% of the episodes", share * 100.0)
+        "\n== {} ==",
+        match source {
+            Source::Reflex { share: 0.0 } => "Under the reflex, the flare never logged".to_string(),
+            Source::Reflex { share } => format!(
+                "Under the reflex, the flare seen by a survey in {:.0}% of the episodes",
+                share * 100.0
+            ),
+            Source::Coin =>
+                "A randomised trial (the care chosen by a coin each hour), the flare never logged"
+                    .to_string(),
         }
     );
     let t0 = Instant::now();
-    let (log, path) = write_and_read(world, share, "episodes", args)?;
+    let (log, path) = match source {
+        Source::Reflex { share } => write_and_read(world, share, "episodes", args)?,
+        Source::Coin => write_and_read_trial(world, true_ward, args)?,
+    };
     let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
     println!(
         "Logged, wrote as JSON lines ({:.1} MB, {}) and read back {} episodes ({} steps) in \
@@ -175,6 +213,42 @@ fn write_and_read(
         let mut out = std::io::BufWriter::new(file);
         for ep in episodes::log_episodes(world, args.episodes, &logging) {
             episodes::write_jsonl(&mut out, &format, &ep?)?;
+        }
+        std::io::Write::flush(&mut out).map_err(|e| cardespot::Error::io("write", &path, e))?;
+    }
+    let file = std::fs::File::open(&path).map_err(|e| cardespot::Error::io("read", &path, e))?;
+    let log = episodes::read_jsonl(std::io::BufReader::new(file), &format)?;
+    Ok((log, path))
+}
+
+/// Logs `args.episodes` episodes of a randomised trial in the true ward (a coin chooses the
+/// care every hour: each action is do(A = a)), writes them as JSON lines to
+/// target/ward_logs/trial.jsonl, and reads the file back.
+fn write_and_read_trial<W: FinitePomdp<State = Patient, Obs = Reading>>(
+    world: &impl CausalStep<State = Patient, Action = Care, Obs = Reading>,
+    true_ward: &W,
+    args: &Args,
+) -> Result<(EpisodeLog<Care, Reading>, std::path::PathBuf)> {
+    let format = LogFormat::of(world).column::<bool>("flare");
+    let path = std::path::Path::new("target/ward_logs/trial.jsonl").to_path_buf();
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| cardespot::Error::io("write", dir, e))?;
+    }
+    {
+        let file =
+            std::fs::File::create(&path).map_err(|e| cardespot::Error::io("write", &path, e))?;
+        let mut out = std::io::BufWriter::new(file);
+        let sim = SimConfig::default().max_steps(model::WATCH as usize);
+        for i in 0..args.episodes {
+            let ep = episodes::log_planned_episode::<Care, _, _, _, _>(
+                true_ward,
+                true_ward,
+                &mut Coin,
+                &mut ExactUpdater::new(),
+                cardespot::rng::derive_seed(args.seed, 0x5452_4941, i), // "TRIA"
+                &sim,
+            )?;
+            episodes::write_jsonl(&mut out, &format, &ep)?;
         }
         std::io::Write::flush(&mut out).map_err(|e| cardespot::Error::io("write", &path, e))?;
     }

@@ -233,6 +233,13 @@ pub(crate) fn fits(id: &Identification, log: &EpisodeLog<Care, Reading>, t: Dura
         lls.join(", "),
         id.tied.len()
     );
+    if !id.failed.is_empty() {
+        println!(
+            "  {} restarts diverged and were set aside: {:?}",
+            id.failed.len(),
+            id.failed.iter().map(|(r, _)| r).collect::<Vec<_>>()
+        );
+    }
 }
 
 /// What the log identifies, by group of quantities.

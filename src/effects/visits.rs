@@ -142,6 +142,12 @@ impl<'a> VisitLog<'a> {
         }
     }
 
+    /// Whether entry `i` was visited by this log's own execution.
+    #[inline]
+    pub(crate) fn visited_in_this_run(&self, i: usize) -> bool {
+        self.flags.get(i).is_some_and(|f| f.get() == self.run)
+    }
+
     /// Whether entry `i` was visited by some execution.
     #[inline]
     pub fn visited(&self, i: usize) -> bool {

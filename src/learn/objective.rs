@@ -170,7 +170,7 @@ fn scattered(support: Support, theta: &[f64], rng: &mut crate::rng::Stream) -> S
 }
 
 /// log Σ exp(xᵢ) over tape variables.
-fn log_sum_exp_var(xs: &[Var]) -> Var {
+pub(super) fn log_sum_exp_var(xs: &[Var]) -> Var {
     let m = xs
         .iter()
         .map(|x| x.value())

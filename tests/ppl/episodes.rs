@@ -392,8 +392,16 @@ fn logs_round_trip_through_json_lines_and_csv() {
 /// A switch that stays off, whose reflex never presses while it is off.
 #[model]
 fn stuck<R: Real>(u: bool) -> bool {
-    let next = sample!(Bernoulli::with_prob(R::from_f64(if u { 1.0 } else { 0.0 }))?);
-    let a = sample!(Bernoulli::with_prob(R::from_f64(if next { 0.5 } else { 0.0 }))?);
+    let next = sample!(Bernoulli::with_prob(R::from_f64(if u {
+        1.0
+    } else {
+        0.0
+    }))?);
+    let a = sample!(Bernoulli::with_prob(R::from_f64(if next {
+        0.5
+    } else {
+        0.0
+    }))?);
     let z = sample!(Bernoulli::with_prob(R::from_f64(0.5))?);
     next
 }
@@ -435,6 +443,22 @@ fn bad_logs_are_named_errors() {
         e.to_string().contains("line 2") && e.to_string().contains("flare"),
         "{e}"
     );
+    // CSV: every episode says how it ended, on its last row only, and keeps its rows together.
+    for (csv, says) in [
+        ("episode,a,z\n1,true,true\n", "no `end` column"),
+        ("episode,a,z,end\n1,true,true,\n", "no `end`"),
+        (
+            "episode,a,z,end\n1,true,true,terminal\n1,true,true,terminal\n",
+            "goes on after",
+        ),
+        (
+            "episode,a,z,end\n1,true,true,terminal\n2,true,true,terminal\n1,true,true,terminal\n",
+            "appears again",
+        ),
+    ] {
+        let e = episodes::read_csv::<_, bool, bool>(csv.as_bytes(), &format).unwrap_err();
+        assert!(e.to_string().contains(says), "{e} for {csv:?}");
+    }
     // A seen site the model lacks: named with its episode and step.
     let mut log = EpisodeLog::<bool, bool>::new();
     log.push(&episode(&[(true, true)])).unwrap();
@@ -473,7 +497,8 @@ fn bad_logs_are_named_errors() {
         .initial_belief([(false, 1.0)])
         .discount(0.9);
     let mut log = EpisodeLog::<bool, bool>::new();
-    log.push(&episode(&[(false, true), (false, false)])).unwrap();
+    log.push(&episode(&[(false, true), (false, false)]))
+        .unwrap();
     log.push(&episode(&[(false, true), (true, false)])).unwrap();
     let e = episodes::fit_episodes(&never, |u: &bool| stuck::<Var>(*u), &log, &cfg).unwrap_err();
     assert!(
@@ -694,4 +719,115 @@ fn a_planner_s_logs_are_interventions_and_identify_doing() {
             .unwrap();
         assert!(!seeing.identified, "{seeing:?}");
     }
+}
+
+/// A site the step visits only from some states: `q` is drawn only when the switch is on.
+#[model]
+fn partial<R: Real>(u: bool) -> bool {
+    if u {
+        let q = sample!(Bernoulli::with_prob(R::from_f64(0.7))?);
+    }
+    let a = sample!(Bernoulli::with_prob(R::from_f64(0.5))?);
+    let z = sample!(Bernoulli::with_prob(R::from_f64(if u {
+        0.9
+    } else {
+        0.2
+    }))?);
+    u
+}
+
+#[test]
+fn a_seen_site_explains_only_the_paths_that_visit_it() {
+    // P(a, z, q seen) = ½ · 0.7 · 0.5 · 0.9 from the on state; the off state never draws q,
+    // so it cannot explain the log, whatever order the belief lists the states in.
+    let none = Params {
+        model: "partial".into(),
+        params: vec![],
+    };
+    let exact = (0.5f64 * 0.7 * 0.5 * 0.9).ln();
+    for belief in [[(false, 0.5), (true, 0.5)], [(true, 0.5), (false, 0.5)]] {
+        let problem = CausalProblem::new(|u: &bool| partial(*u))
+            .action::<bool>("a")
+            .observation::<bool>("z")
+            .reward(|_, _, _| 0.0)
+            .initial_belief(belief)
+            .discount(0.9);
+        let mut log = EpisodeLog::<bool, bool>::new();
+        log.push(&Episode::new(
+            vec![LoggedStep::new(true, true).seen("q", true).unwrap()],
+            EpisodeEnd::Truncated,
+        ))
+        .unwrap();
+        let ll = episodes::score_episodes(&problem, |u: &bool| partial::<Var>(*u), &log, &none)
+            .unwrap()[0]
+            .0;
+        assert!(
+            (ll - exact).abs() < 1e-12,
+            "{ll} vs {exact} from {belief:?}"
+        );
+    }
+}
+
+/// A switch read by a sharp Gaussian sensor (σ = 0.05).
+#[model]
+fn sharp<R: Real>(u: bool) -> bool {
+    let next = sample!(Bernoulli::with_prob(R::from_f64(if u {
+        0.9
+    } else {
+        0.1
+    }))?);
+    let a = sample!(Bernoulli::with_prob(R::from_f64(0.5))?);
+    let mean = R::from_f64(if next { 1.0 } else { 0.0 });
+    let z = sample!(Normal::with_params(mean, R::from_f64(0.05))?);
+    next
+}
+
+#[test]
+fn a_sharp_sensor_neither_underflows_nor_counts_a_state_twice() {
+    use cardespot::pomdp::Continuous;
+    let none = Params {
+        model: "sharp".into(),
+        params: vec![],
+    };
+    let problem = CausalProblem::new(|u: &bool| sharp(*u))
+        .action::<bool>("a")
+        .observation::<Continuous>("z")
+        .reward(|_, _, _| 0.0)
+        .initial_belief([(false, 0.5), (true, 0.5)])
+        .discount(0.9);
+    // Readings far in the tails: the other state's density underflows at some steps.
+    let readings = [0.02, 1.9, 0.97, -0.6, 0.5];
+    let mut log = EpisodeLog::<bool, Continuous>::new();
+    log.push(&Episode::new(
+        readings
+            .iter()
+            .map(|z| LoggedStep::new(true, Continuous(*z)))
+            .collect(),
+        EpisodeEnd::Truncated,
+    ))
+    .unwrap();
+    let ll =
+        episodes::score_episodes(&problem, |u: &bool| sharp::<Var>(*u), &log, &none).unwrap()[0].0;
+    // By hand, in log space: every hidden path, log-sum-exp.
+    let log_normal = |z: f64, m: f64| {
+        let s = 0.05f64;
+        -0.5 * ((z - m) / s).powi(2) - (s * (2.0 * std::f64::consts::PI).sqrt()).ln()
+    };
+    let mut terms = Vec::new();
+    for u0 in [false, true] {
+        for path in 0..(1u32 << readings.len()) {
+            let (mut lp, mut u) = (0.5f64.ln(), u0);
+            for (k, z) in readings.iter().enumerate() {
+                let next = path >> k & 1 == 1;
+                let stay = if u { 0.9 } else { 0.1 };
+                lp += if next { stay } else { 1.0 - stay }.ln() + 0.5f64.ln();
+                lp += log_normal(*z, if next { 1.0 } else { 0.0 });
+                u = next;
+            }
+            terms.push(lp);
+        }
+    }
+    let m = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let exact = m + terms.iter().map(|t| (t - m).exp()).sum::<f64>().ln();
+    assert!((ll - exact).abs() < 1e-9 * exact.abs(), "{ll} vs {exact}");
 }

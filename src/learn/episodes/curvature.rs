@@ -1,10 +1,11 @@
 //! The curvature of the log-likelihood at a fit: the observed information matrix (by central
 //! differences of the exact gradient), its eigen-decomposition, and the delta-method standard
-//! error of each quantity, huge where the quantity moves along a direction the log leaves
-//! flat.
+//! error of each quantity, infinite where the quantity moves along a direction the log leaves
+//! flat. The curvature is that of the objective the learner maximises (the log-likelihood and
+//! the log prior: with the uniform priors of the examples, the log-likelihood's alone).
 
 use crate::effects::ModelInfo;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::learn::episodes::bounds::{LearnerStep, LoggedProblem};
 use crate::learn::episodes::fit::{EpisodeFit, empty_state, evaluate, start_belief};
 use crate::learn::episodes::forward::Forward;
@@ -20,9 +21,9 @@ const H: f64 = 1e-4;
 /// Per episode, an information below this marks a direction the log leaves flat.
 const FLAT: f64 = 1e-6;
 
-/// The standard error of each quantity at `fit` (a flat direction counts with the floor
-/// information 10⁻⁶ per episode, so a quantity that moves along one gets a huge one), with the
-/// number of flat directions.
+/// The standard error of each quantity at `fit` (infinite for one that moves along a flat
+/// direction: information below 10⁻⁶ per episode), with the number of flat directions. The
+/// curvature is the MAP objective's: an informative prior adds its own.
 // Matrices indexed by row and column read as the formulas do.
 #[allow(clippy::needless_range_loop)]
 pub(super) fn standard_errors<P, F, Q>(
@@ -90,6 +91,13 @@ where
             info[j][i] = m;
         }
     }
+    if let Some(bad) = info.iter().flatten().find(|x| !x.is_finite()) {
+        return Err(Error::Diverged {
+            what: "the curvature of the log-likelihood at the best fit".into(),
+            value: *bad,
+            hint: "a parameter sits where the likelihood is not smooth; check the fit".into(),
+        });
+    }
     let (values, vectors) = jacobi_eigen(info);
     // Each quantity's gradient in the unconstrained coordinates.
     let mut params_at = |theta: &[f64]| -> Params {
@@ -111,21 +119,25 @@ where
             g[j] = (u.1 - l.1) / (2.0 * H);
         }
     }
-    // A flat direction contributes as if its information were the floor: a quantity that
-    // moves along one gets a standard error far above any precision a planner needs, while
-    // rounding's leakage into it stays negligible.
+    // A direction whose information is below the floor (or negative: not a maximum there) is
+    // flat: a quantity with a visible component along it (more than 1% of its gradient's
+    // length) is not determined by the log at all, whatever the log's size.
     let floor = FLAT * n;
     let se = grads
         .iter()
         .map(|g| {
-            let var: f64 = vectors
-                .iter()
-                .zip(&values)
-                .map(|(v, l)| {
-                    let along: f64 = v.iter().zip(g).map(|(a, b)| a * b).sum();
-                    along * along / l.max(floor)
-                })
-                .sum();
+            let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let mut var = 0.0;
+            for (v, l) in vectors.iter().zip(&values) {
+                let along: f64 = v.iter().zip(g).map(|(a, b)| a * b).sum();
+                if *l < floor {
+                    if along.abs() > 0.01 * norm {
+                        return f64::INFINITY;
+                    }
+                } else {
+                    var += along * along / l;
+                }
+            }
             var.sqrt()
         })
         .collect();

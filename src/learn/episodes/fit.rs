@@ -339,13 +339,16 @@ where
                         format!(", seen {:?}", d.step.seen)
                     },
                 );
-                if step_no > 0 {
+                let why = tables
+                    .unvisited(ep.steps[imp.step])
+                    .unwrap_or(Error::ZeroEvidence { site: what.clone() });
+                if step_no > 0 && matches!(why, Error::ZeroEvidence { .. }) {
                     return Err(edge_of_support(&tables.params, step_no, &what));
                 }
                 return Err(Error::InEpisode {
                     episode: ep.first,
                     step: imp.step,
-                    source: Box::new(Error::ZeroEvidence { site: what }),
+                    source: Box::new(why),
                 });
             }
         }

@@ -410,10 +410,10 @@ where
 
 /// Reads a log from CSV: a header row, then one row per step, the rows of an episode
 /// consecutive and in order under the same `episode` id. The columns are `episode`, the
-/// action's and the observation's keys, and optionally `reward`, `end` (`terminal` or
-/// `truncated` on an episode's last row; without the column, every episode ends terminal),
-/// `actions` (`observed` or `intervened`, on an episode's first row) and the format's declared
-/// sites. An empty cell is a value not logged. Cells are split at commas
+/// action's and the observation's keys, `end` (`terminal` or `truncated` on an episode's last
+/// row, empty on the others), and optionally `reward`, `actions` (`observed` or `intervened`,
+/// on an episode's first row) and the format's declared sites. An empty cell is a value not
+/// logged. Cells are split at commas
 /// (no quoting): category labels, numbers and `true`/`false`.
 ///
 /// # Errors
@@ -438,11 +438,25 @@ where
     };
     let end_col = names.iter().position(|c| c == "end");
     let actions_col = names.iter().position(|c| c == "actions");
+    let Some(end_col) = end_col else {
+        return Err(Error::InvalidQuery(
+            "the CSV header has no `end` column: each episode's last row must say how it \
+             ended (`terminal` or `truncated`)"
+                .into(),
+        ));
+    };
     let mut log = EpisodeLog::new();
-    let mut current: Option<(String, Episode<A, O>, EpisodeEnd)> = None;
-    let flush = |cur: Option<(String, Episode<A, O>, EpisodeEnd)>, log: &mut EpisodeLog<A, O>| {
+    // The episode being read: its id, its rows so far, and the `end` of its last row.
+    let mut current: Option<(String, Episode<A, O>, Option<EpisodeEnd>)> = None;
+    let mut done: ahash::AHashSet<String> = ahash::AHashSet::new();
+    let flush = |cur: Option<(String, Episode<A, O>, Option<EpisodeEnd>)>,
+                 log: &mut EpisodeLog<A, O>| {
         if let Some((id, mut ep, end)) = cur {
-            ep.end = end;
+            ep.end = end.ok_or_else(|| {
+                Error::InvalidQuery(format!(
+                    "episode `{id}`: its last row has no `end` (`terminal` or `truncated`)"
+                ))
+            })?;
             log.push(&ep)
                 .map_err(|e| Error::InvalidQuery(format!("episode `{id}`: {e}")))?;
         }
@@ -465,7 +479,7 @@ where
         let id = cells[id_col].to_string();
         let mut obj = Map::new();
         for (i, (name, cell)) in names.iter().zip(&cells).enumerate() {
-            if i == id_col || Some(i) == end_col || Some(i) == actions_col || cell.is_empty() {
+            if i == id_col || i == end_col || Some(i) == actions_col || cell.is_empty() {
                 continue;
             }
             let j = match *cell {
@@ -479,27 +493,51 @@ where
         }
         let at = || format!("row {}", n + 1);
         let step = format.step(&obj, &at)?;
-        let end = match end_col.map(|c| cells[c]) {
-            None | Some("") => EpisodeEnd::Terminal,
-            Some(e) => read_end(Some(&Json::from(e)), &at)?,
+        let end = match cells[end_col] {
+            "" => None,
+            e => Some(read_end(Some(&Json::from(e)), &at)?),
         };
         let actions = match actions_col.map(|c| cells[c]) {
-            None | Some("") => Actions::Observed,
-            Some(a) => read_actions(Some(&Json::from(a)), &at)?,
+            None | Some("") => None,
+            Some(a) => Some(read_actions(Some(&Json::from(a)), &at)?),
         };
         match &mut current {
             Some((cid, ep, cend)) if *cid == id => {
+                if cend.is_some() {
+                    return Err(Error::InvalidQuery(format!(
+                        "row {}: episode `{id}` goes on after a row that gave its `end`: only \
+                         an episode's last row says how it ended",
+                        n + 1
+                    )));
+                }
+                if actions.is_some_and(|a| a != ep.actions) {
+                    return Err(Error::InvalidQuery(format!(
+                        "row {}: episode `{id}` says its actions came from elsewhere than its \
+                         first row did",
+                        n + 1
+                    )));
+                }
                 ep.steps.push(step);
                 *cend = end;
             }
             _ => {
+                if let Some((cid, ..)) = &current {
+                    done.insert(cid.clone());
+                }
+                if done.contains(&id) {
+                    return Err(Error::InvalidQuery(format!(
+                        "row {}: episode `{id}` appears again after other episodes: keep each \
+                         episode's rows together, in order",
+                        n + 1
+                    )));
+                }
                 flush(current.take(), &mut log)?;
                 current = Some((
                     id,
                     Episode {
                         steps: vec![step],
-                        end,
-                        actions,
+                        end: EpisodeEnd::Truncated,
+                        actions: actions.unwrap_or_default(),
                     },
                     end,
                 ));

@@ -10,8 +10,10 @@
 //! α̂ₜ₊₁(s′) = Σₛ α̂ₜ(s) w(s, eₜ, s′) / cₜ,  log L = Σₜ log cₜ,
 //!
 //! and, backwards from β̂_T = 1, β̂ₜ(s) = Σ_{s′} w(s, eₜ, s′) β̂ₜ₊₁(s′) / cₜ and
-//! ∂ log L / ∂ w(s, eₜ, s′) = α̂ₜ(s) β̂ₜ₊₁(s′) / cₜ (Baum–Welch's expected counts). The cost
-//! is linear in the steps; the score alone keeps one belief, the gradient one belief per step
+//! ∂ log L / ∂ log w(s, eₜ, s′) = α̂ₜ(s) w β̂ₜ₊₁(s′) / cₜ (Baum–Welch's expected counts). Each
+//! table's weights are held divided by e^(its largest log-weight), and each step's by the
+//! largest of those, so a sharp sensor's densities neither underflow nor overflow. The cost is
+//! linear in the steps; the score alone keeps one belief, the gradient one belief per step
 //! (plain floats, not a tape).
 
 use crate::error::Result;
@@ -21,9 +23,10 @@ use crate::error::Result;
 pub(crate) trait Weights {
     /// The table from state `s` under distinct step `step`: its index.
     fn table(&mut self, s: u32, step: u32) -> Result<u32>;
-    /// Table `t`'s successors and weights (values).
-    fn entries(&self, t: u32) -> (&[u32], &[f64]);
-    /// Adds `g` to the adjoint of entry `j` of table `t`.
+    /// Table `t`'s successors, their weights divided by e^shift, and the shift (the table's
+    /// largest log-weight: a sharp sensor's densities neither underflow nor overflow).
+    fn entries(&self, t: u32) -> (&[u32], &[f64], f64);
+    /// Adds `g` to the adjoint of the log-weight of entry `j` of table `t`.
     fn add_adjoint(&mut self, t: u32, j: usize, g: f64);
     /// The number of states interned so far.
     fn states(&self) -> usize;
@@ -42,8 +45,8 @@ pub(crate) struct Forward {
     starts: Vec<usize>,
     /// The belief's states at each step, their α̂ and the table used from them.
     trail: Vec<(u32, f64, u32)>,
-    /// The normalisers cₜ.
-    norms: Vec<f64>,
+    /// The normalisers: cₜ = c′ₜ e^Mₜ, as (c′ₜ, Mₜ), Mₜ the step's largest table shift.
+    norms: Vec<(f64, f64)>,
     /// A dense accumulator by state, and the states touched.
     acc: Vec<f64>,
     touched: Vec<u32>,
@@ -66,6 +69,7 @@ impl Forward {
         steps: &[u32],
         count: Option<f64>,
     ) -> Result<std::result::Result<f64, Impossible>> {
+        debug_assert!(!steps.is_empty(), "logged episodes have steps");
         self.starts.clear();
         self.trail.clear();
         self.norms.clear();
@@ -98,31 +102,42 @@ impl Forward {
             if self.acc.len() < n {
                 self.acc.resize(n, 0.0);
             }
+            let m = self.trail[first..]
+                .iter()
+                .map(|e| w.entries(e.2).2)
+                .fold(f64::NEG_INFINITY, f64::max);
             self.touched.clear();
             for &(_, a, table) in &self.trail[first..] {
-                let (next, weight) = w.entries(table);
+                let (next, weight, shift) = w.entries(table);
+                let scale = a * (shift - m).exp();
                 for (s2, x) in next.iter().zip(weight) {
+                    let add = scale * x;
+                    // A contribution that underflows to 0 touches nothing: a successor is
+                    // listed once, when its first positive mass arrives.
+                    if add <= 0.0 {
+                        continue;
+                    }
                     let slot = &mut self.acc[*s2 as usize];
                     if *slot == 0.0 {
                         self.touched.push(*s2);
                     }
-                    *slot += a * x;
+                    *slot += add;
                 }
             }
             let c: f64 = self.touched.iter().map(|s| self.acc[*s as usize]).sum();
-            if !(c > 0.0 && c.is_finite()) {
+            if !(c > 0.0 && c.is_finite() && m.is_finite()) {
                 for s in &self.touched {
                     self.acc[*s as usize] = 0.0;
                 }
                 return Ok(Err(Impossible { step: t }));
             }
-            *ll += c.ln();
+            *ll += c.ln() + m;
             if count.is_none() {
                 // Scoring alone keeps no history: one belief whatever the episode's length.
                 self.trail.clear();
                 self.starts.clear();
             } else {
-                self.norms.push(c);
+                self.norms.push((c, m));
             }
             belief.clear();
             for s in &self.touched {
@@ -157,21 +172,24 @@ impl Forward {
             } else {
                 self.trail.len()
             };
-            let c = self.norms[t];
+            let (c, m) = self.norms[t];
             for i in self.starts[t]..end {
                 let (s, a, table) = self.trail[i];
-                let (next, weight) = w.entries(table);
+                let (next, weight, shift) = w.entries(table);
+                let scale = (shift - m).exp() / c;
                 let mut b = 0.0;
                 let mut grads: smallvec::SmallVec<[(usize, f64); 16]> = smallvec::SmallVec::new();
                 for (j, (s2, x)) in next.iter().zip(weight).enumerate() {
+                    // ∂ log L / ∂ log w = w ∂ log L / ∂ w = α̂ w β̂′ / c.
                     let bn = self.beta_next[*s2 as usize];
-                    grads.push((j, a * bn / c));
-                    b += x * bn;
+                    let term = x * scale * bn;
+                    grads.push((j, a * term));
+                    b += term;
                 }
                 for (j, g) in grads {
                     w.add_adjoint(table, j, count * g);
                 }
-                self.beta[s as usize] = b / c;
+                self.beta[s as usize] = b;
             }
             // β̂ₜ becomes the next step's β̂ₜ₊₁: clear the old one where it was set.
             if t + 1 < steps {

@@ -2,15 +2,16 @@
 //! points, and, for each quantity a planner needs, whether the fits the log cannot tell apart
 //! agree on it.
 //!
-//! At the best fit, the curvature of the log-likelihood gives each quantity a standard error
-//! (the delta method through the observed information): a quantity that moves along a
+//! At the best fit, the curvature of the learner's objective gives each quantity a standard
+//! error (the delta method through the observed information): a quantity that moves along a
 //! direction in which the log-likelihood is flat has an infinite one, and is not identified
 //! even when every restart lands on the same point.
 //!
 //! Two fits whose log-likelihoods differ by less than `tie` nats (by default χ²₁(0.95) / 2 =
 //! 1.92, the likelihood-ratio test's threshold for one parameter at 95%) explain the log
-//! equally well. A quantity on which such fits disagree by more than `spread`, or whose 95%
-//! interval by the curvature is wider, is not identified by the log: the learner reports it rather than returning one of its values
+//! equally well. A quantity whose values at such fits span more than `spread`, or whose 95%
+//! interval by the curvature reaches farther than `spread` from its value, is not identified
+//! by the log: the learner reports it rather than returning one of its values
 //! silently. A confounder whose states can be relabelled makes every quantity written in its
 //! labels unidentified (its two labellings explain the log equally), while a quantity that
 //! sums the confounder out (an interventional prediction of what the robot will see) may
@@ -35,13 +36,14 @@ type FitAndQuantities = (EpisodeFit, Vec<(String, f64)>);
 #[non_exhaustive]
 pub struct IdentifyConfig {
     /// The number of fits (8 by default): the first from the parameters' initial values, the
-    /// others from points moved by standard normal draws in every unconstrained coordinate.
+    /// others from points drawn uniformly over a bounded support (an interval, a simplex) or
+    /// moved by standard normal draws in an unbounded one.
     pub restarts: usize,
     /// Fits within this many nats of the best log-likelihood are tied (1.92 by default).
     pub tie: f64,
     /// The precision a quantity must be known to (0.05 by default): it is identified when the
-    /// tied fits agree on it within this and its 95% interval by the curvature, ±1.96 SE, is
-    /// no wider.
+    /// tied fits' values of it span at most this and its 95% interval by the curvature,
+    /// ±1.96 SE, reaches at most this far from the best fit's value.
     pub spread: f64,
 }
 
@@ -73,10 +75,10 @@ pub struct Quantity {
     pub low: f64,
     /// See `low`.
     pub high: f64,
-    /// Its standard error at the best fit by the curvature of the log-likelihood (the
-    /// delta method): huge when it moves along a direction the log leaves flat.
+    /// Its standard error at the best fit by the curvature of the learner's objective (the
+    /// delta method): infinite when it moves along a direction the log leaves flat.
     pub se: f64,
-    /// Whether the tied fits agree on it within `spread`, and 1.96 `se` is within it too.
+    /// Whether the tied fits' values span at most `spread`, and 1.96 `se` is at most `spread`.
     pub identified: bool,
 }
 
@@ -84,8 +86,10 @@ pub struct Quantity {
 #[derive(Clone, Debug)]
 #[non_exhaustive]
 pub struct Identification {
-    /// Every fit, in restart order.
+    /// Every fit that converged, in restart order.
     pub fits: Vec<EpisodeFit>,
+    /// The restarts that diverged (their number and error), left out of everything else.
+    pub failed: Vec<(usize, Error)>,
     /// The fit with the highest log-likelihood.
     pub best: usize,
     /// The fits tied with it.
@@ -116,7 +120,8 @@ impl Identification {
 /// predicted reading, a parameter) at every fit tied with the best.
 ///
 /// # Errors
-/// As [`fit_episodes`](super::fit_episodes); `quantities`' errors; [`Error::InvalidConfig`]
+/// As [`fit_episodes`](super::fit_episodes), but a restart that diverges is set aside
+/// ([`Identification::failed`]) unless every restart does; `quantities`' errors; [`Error::InvalidConfig`]
 /// for no restarts, a negative or non-finite `tie` or `spread`, or quantities whose names
 /// differ between fits; [`Error::InvalidQuery`] for a quantity that is not finite.
 pub fn identify<P, F, Q>(
@@ -146,21 +151,36 @@ where
             });
         }
     }
-    let results: Vec<Result<FitAndQuantities>> = (0..id.restarts)
+    let results: Vec<Result<std::result::Result<FitAndQuantities, Error>>> = (0..id.restarts)
         .into_par_iter()
         .map(|r| {
             let jitter = (r > 0).then(|| derive_seed(cfg.seed, keys::LEARN_RESTART, r as u64));
-            let fit = fit_from(problem, &step, log, cfg, jitter, &crate::progress::Quiet)?;
-            let q = quantities(&fit.params)?;
-            Ok((fit, q))
+            match fit_from(problem, &step, log, cfg, jitter, &crate::progress::Quiet) {
+                Ok(fit) => {
+                    let q = quantities(&fit.params)?;
+                    Ok(Ok((fit, q)))
+                }
+                // A restart from a bad starting point may diverge: it is set aside, and only
+                // a log every restart fails on is an error.
+                Err(e @ Error::Diverged { .. }) => Ok(Err(e)),
+                Err(e) => Err(e),
+            }
         })
         .collect();
     let mut fits = Vec::with_capacity(results.len());
     let mut values = Vec::with_capacity(results.len());
-    for r in results {
-        let (f, q) = r?;
-        fits.push(f);
-        values.push(q);
+    let mut failed = Vec::new();
+    for (r, result) in results.into_iter().enumerate() {
+        match result? {
+            Ok((f, q)) => {
+                fits.push(f);
+                values.push(q);
+            }
+            Err(e) => failed.push((r, e)),
+        }
+    }
+    if fits.is_empty() {
+        return Err(failed.swap_remove(0).1);
     }
     let best = (0..fits.len())
         .max_by(|a, b| fits[*a].log_likelihood.total_cmp(&fits[*b].log_likelihood))
@@ -208,6 +228,7 @@ where
     }
     Ok(Identification {
         fits,
+        failed,
         best,
         tied,
         quantities: out,

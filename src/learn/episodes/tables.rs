@@ -9,7 +9,7 @@ use smallvec::SmallVec;
 
 use crate::causal::CausalStep;
 use crate::effects::handlers::{ConditionHandler, InterveneHandler};
-use crate::effects::visits::{Resolved, check_visited};
+use crate::effects::visits::{Resolved, not_visited};
 use crate::effects::{AddrKey, Assignment, Enumerator, Graph, Model, ModelInfo, Visits};
 use crate::error::{Error, Result};
 use crate::infer::Query;
@@ -19,7 +19,6 @@ use crate::learn::episodes::forward::Weights;
 use crate::learn::episodes::log::EpisodeLog;
 use crate::learn::objective::{ParamHandler, State};
 use crate::learn::tape::Var;
-use crate::real::Real;
 use crate::value::Value;
 
 /// A logged step as evidence for the step SCM, and the action as an intervention when it was
@@ -29,8 +28,11 @@ struct Prepared {
     resolved: Resolved,
     intervention: Assignment,
     intervention_resolved: Resolved,
-    /// Whether every site it names was seen visited (checked on its first table).
-    checked: bool,
+    /// Whether some path of some table explained it (visited every site it names).
+    accepted: bool,
+    /// An entry some path that ran to the end never visited (such a path is not counted: the
+    /// log saw the site).
+    missing: Option<usize>,
 }
 
 /// The tables of one learner step, and what persists across steps (the states met, the
@@ -44,9 +46,11 @@ pub(crate) struct StepTables<'a, P: CausalStep, F> {
     pub(crate) states: Vec<P::State>,
     ids: AHashMap<P::State, u32>,
     index: AHashMap<(u32, u32), u32>,
-    spans: Vec<(u32, u32)>,
+    /// Per table: its first entry, its length, and its shift (the largest log-weight).
+    spans: Vec<(u32, u32, f64)>,
     next: Vec<u32>,
-    pub(crate) weight: Vec<Var>,
+    /// Per entry: log w on the tape, w / e^shift, and ∂ log L / ∂ log w.
+    log_weight: Vec<Var>,
     value: Vec<f64>,
     pub(crate) adjoint: Vec<f64>,
     pub(crate) params: State,
@@ -75,7 +79,7 @@ where
         problem: &'a P,
         step: &'a F,
         log: &'a EpisodeLog<P::Action, P::Obs>,
-        params: State,
+        mut params: State,
         max_paths: usize,
     ) -> Result<Self> {
         let first = problem.initial().first().ok_or_else(|| {
@@ -121,9 +125,20 @@ where
                 evidence,
                 intervention_resolved: Resolved::new(&intervention, graph),
                 intervention,
-                checked: false,
+                accepted: false,
+                missing: None,
             });
         }
+        // The sites some step logs are data, never parameters: a continuous one a step leaves
+        // unlogged is named as such by the learner.
+        let mut names: Vec<String> = prepared
+            .iter()
+            .flat_map(|p| p.evidence.iter().chain(p.intervention.iter()))
+            .map(|(k, _)| k.name.clone())
+            .collect();
+        names.sort();
+        names.dedup();
+        params.observed_names = names;
         Ok(StepTables {
             problem,
             step,
@@ -135,7 +150,7 @@ where
             index: AHashMap::new(),
             spans: Vec::new(),
             next: Vec::new(),
-            weight: Vec::new(),
+            log_weight: Vec::new(),
             value: Vec::new(),
             adjoint: Vec::new(),
             params,
@@ -160,11 +175,21 @@ where
         self.index.clear();
         self.spans.clear();
         self.next.clear();
-        self.weight.clear();
+        self.log_weight.clear();
         self.value.clear();
         self.adjoint.clear();
         self.params.step = step;
         self.params.prior = Var::constant(0.0);
+    }
+
+    /// Why distinct step `k` is impossible from every state of the belief, when a site it
+    /// names is the reason: no path that ran to the end visited it (a misspelt column, or a
+    /// site the step never reaches).
+    pub(crate) fn unvisited(&self, k: u32) -> Option<Error> {
+        let prep = &self.prepared[k as usize];
+        let i = prep.missing.filter(|_| !prep.accepted)?;
+        let (key, _) = prep.evidence.iter().nth(i)?;
+        Some(not_visited("episode log", key.to_string(), self.graph))
     }
 
     /// The number of tables built this learner step.
@@ -172,11 +197,11 @@ where
         self.spans.len()
     }
 
-    /// Every table's weight times its adjoint: a function with this step's gradient (its value
-    /// is not the log-likelihood; the caller adds the difference).
+    /// Every entry's log-weight times its adjoint: a function with this step's gradient (its
+    /// value is not the log-likelihood; the caller adds the difference).
     pub(crate) fn linearised(&self) -> Var {
         let mut total = Var::constant(0.0);
-        for (w, g) in self.weight.iter().zip(&self.adjoint) {
+        for (w, g) in self.log_weight.iter().zip(&self.adjoint) {
             if *g != 0.0 {
                 total += *w * *g;
             }
@@ -197,22 +222,24 @@ where
         let intervened = Visits::new(crate::cast::id32(prep.intervention.len()));
         let mut e = Enumerator::<Var>::new();
         let mut found: SmallVec<[(P::State, Var); 16]> = SmallVec::new();
-        // Whether some path ran to the end: only then do its visits say which sites the step
-        // has (a path cut short by impossible evidence never reaches the later ones).
+        // Whether some path ran to the end (only then do its visits say which sites the step
+        // has: a path cut short by impossible evidence never reaches the later ones), and an
+        // entry such a path skipped.
         let mut completed = false;
+        let mut missing = None;
         while e.next_path(self.max_paths)? {
             self.params.cursor = 0;
+            let (seen, done) = (visits.next_run(), intervened.next_run());
             let result = {
                 let ph = ParamHandler {
                     state: &mut self.params,
                     next: &mut e,
                 };
-                let observed =
-                    ConditionHandler::new(&prep.evidence, &prep.resolved, visits.next_run(), ph);
+                let observed = ConditionHandler::new(&prep.evidence, &prep.resolved, seen, ph);
                 let mut h = InterveneHandler::new(
                     &prep.intervention,
                     &prep.intervention_resolved,
-                    intervened.next_run(),
+                    done,
                     observed,
                 );
                 model.run_in(query.next_run(), &mut h)
@@ -221,6 +248,14 @@ where
                 continue;
             };
             completed = true;
+            // A path that never reached a site the log saw does not explain the step.
+            if let Some(i) = (0..prep.evidence.len()).find(|i| !seen.visited_in_this_run(*i)) {
+                missing = missing.or(Some(i));
+                continue;
+            }
+            if (0..prep.intervention.len()).any(|i| !done.visited_in_this_run(i)) {
+                continue;
+            }
             if problem.is_terminal(&next) != d.ends {
                 continue;
             }
@@ -239,41 +274,42 @@ where
             }
             found.push((next, e.log_joint));
         }
-        if completed && !self.prepared[k as usize].checked {
-            let prep = &self.prepared[k as usize];
-            check_visited(&prep.evidence, visits.log(), self.graph, "episode log")?;
-            check_visited(
-                &prep.intervention,
-                intervened.log(),
-                self.graph,
-                "episode log",
-            )?;
-            self.prepared[k as usize].checked = true;
-        }
+        let prep = &mut self.prepared[k as usize];
+        prep.accepted |= !found.is_empty();
+        prep.missing = prep.missing.or(missing);
         if completed && !self.own_checked {
             query.check_visited()?;
             self.own_checked = true;
         }
+        // Paths to the same successor are one entry: log Σ exp(log joint), on the tape.
         let start = crate::cast::id32(self.next.len());
-        let mut ids: SmallVec<[(u32, Var); 16]> = found
-            .iter()
-            .map(|(n, lj)| (self.intern(n), lj.exp()))
-            .collect();
+        let mut ids: SmallVec<[(u32, Var); 16]> =
+            found.iter().map(|(n, lj)| (self.intern(n), *lj)).collect();
         ids.sort_by_key(|x| x.0);
-        for (id, w) in ids {
-            if self.next.len() > start as usize && *self.next.last().expect("nonempty") == id {
-                let last = self.weight.last_mut().expect("nonempty");
-                *last += w;
-                *self.value.last_mut().expect("nonempty") = last.value();
-            } else {
-                self.next.push(id);
-                self.weight.push(w);
-                self.value.push(w.value());
+        let mut i = 0;
+        while i < ids.len() {
+            let mut j = i + 1;
+            while j < ids.len() && ids[j].0 == ids[i].0 {
+                j += 1;
+            }
+            let group: SmallVec<[Var; 16]> = ids[i..j].iter().map(|x| x.1).collect();
+            let lw = crate::learn::objective::log_sum_exp_var(&group);
+            if lw.value() > f64::NEG_INFINITY {
+                self.next.push(ids[i].0);
+                self.log_weight.push(lw);
                 self.adjoint.push(0.0);
             }
+            i = j;
+        }
+        let shift = self.log_weight[start as usize..]
+            .iter()
+            .map(|w| w.value())
+            .fold(f64::NEG_INFINITY, f64::max);
+        for w in &self.log_weight[start as usize..] {
+            self.value.push((w.value() - shift).exp());
         }
         let len = crate::cast::id32(self.next.len()) - start;
-        self.spans.push((start, len));
+        self.spans.push((start, len, shift));
         Ok(())
     }
 }
@@ -300,14 +336,14 @@ where
         Ok(t)
     }
 
-    fn entries(&self, t: u32) -> (&[u32], &[f64]) {
-        let (start, len) = self.spans[t as usize];
+    fn entries(&self, t: u32) -> (&[u32], &[f64], f64) {
+        let (start, len, shift) = self.spans[t as usize];
         let r = start as usize..(start + len) as usize;
-        (&self.next[r.clone()], &self.value[r])
+        (&self.next[r.clone()], &self.value[r], shift)
     }
 
     fn add_adjoint(&mut self, t: u32, j: usize, g: f64) {
-        let (start, _) = self.spans[t as usize];
+        let (start, _, _) = self.spans[t as usize];
         self.adjoint[start as usize + j] += g;
     }
 
