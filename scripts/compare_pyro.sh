@@ -7,9 +7,8 @@
 #
 #   scripts/compare_pyro.sh [ROUNDS]
 #
-# Pyro lives in a throwaway virtualenv under $WORK (default /tmp/cardespot-pyro; delete it to
-# reinstall), with the versions pinned below; pip needs to reach PyPI. Both sides are timed the
-# same way: 5 batches of 200 queries after a warm-up of 50, ms per query in each batch (ours by
+# Pyro lives in a throwaway virtualenv (scripts/pyro_venv.sh pins its versions). Both sides
+# are timed the same way: 5 batches of 200 queries after a warm-up of 50, ms per query in each batch (ours by
 # `benches/query_timing.rs`, built with --release before anything is timed; both first check
 # P(goal) against the exact answers). Prints, per round and query, each side's median batch,
 # then the ratios Pyro / ours (min / median / max over the rounds), and the fastest batch of
@@ -19,22 +18,12 @@ set -euo pipefail
 
 rounds=${1:-3}
 [[ $rounds =~ ^[1-9][0-9]*$ ]] || { echo "ROUNDS must be a positive whole number, got '$rounds'" >&2; exit 2; }
-work=${WORK:-/tmp/cardespot-pyro}
 repo=$(cd "$(dirname "$0")/.." && pwd)
-torch_version=2.15.0
-pyro_version=1.9.2
 
 echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); rounds $rounds" >&2
 
 # 1. Pyro, in its own virtualenv.
-if [ ! -f "$work/.installed" ]; then
-  rm -rf "$work" && python3 -m venv "$work"
-  "$work/bin/pip" install -q "torch==$torch_version" "pyro-ppl==$pyro_version" >"$work/pip.log" 2>&1 \
-    || { echo "pip install failed: see $work/pip.log" >&2; exit 1; }
-  touch "$work/.installed"
-fi
-py="$work/bin/python"
-echo "pyro: $("$py" -c 'import torch, pyro; print("torch", torch.__version__, "pyro", pyro.__version__)')" >&2
+. "$repo/scripts/pyro_venv.sh"
 
 # 2. Ours: the timing bench, built before anything is timed; cargo names its binary.
 ours_bin=$(cd "$repo" && cargo bench --bench query_timing --no-run --message-format=json \
