@@ -31,7 +31,7 @@ use crate::rng::{derive_seed, keys};
 /// A restart's fit and its quantities.
 type FitAndQuantities = (EpisodeFit, Vec<(String, f64)>);
 
-/// How [`identify`] restarts and judges.
+/// How [`identify()`] restarts and judges.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct IdentifyConfig {
@@ -82,7 +82,7 @@ pub struct Quantity {
     pub identified: bool,
 }
 
-/// What [`identify`] found.
+/// What [`identify()`] found.
 #[derive(Clone, Debug)]
 #[non_exhaustive]
 pub struct Identification {

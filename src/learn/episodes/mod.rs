@@ -5,7 +5,7 @@
 //! (an [`Episode`] of [`LoggedStep`]s); the hidden state, and a confounder that lasts from step
 //! to step, are not in it. [`fit_episodes`] learns the parameters of the same `#[model]` step
 //! the bridge plans with, summing the hidden chain out of every episode with the forward
-//! algorithm, and [`identify`] says which quantities the log determines. Logs are written and
+//! algorithm, and [`identify()`] says which quantities the log determines. Logs are written and
 //! read as JSON lines or CSV ([`LogFormat`]), or logged from a problem's own SCM
 //! ([`log_episodes`]: the reflex acts, so the data are observational).
 //!
