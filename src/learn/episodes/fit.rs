@@ -69,8 +69,9 @@ impl EpisodeFit {
 ///   ([`Error::UnknownSite`]) or never visits ([`Error::SiteNotVisited`]), a value of the
 ///   wrong type ([`Error::WrongType`]), and a step of probability zero
 ///   ([`Error::ZeroEvidence`]: no state the belief holds explains it; a log of another model);
-/// - an empty log, no initial belief, or a terminal or weightless initial belief
-///   ([`Error::InvalidQuery`]); bad settings ([`Error::InvalidConfig`]); divergence
+/// - an empty log, no initial belief, or one that holds a terminal state
+///   ([`Error::InvalidQuery`]), or whose weights are negative, not finite or all zero
+///   ([`Error::InvalidBelief`]); bad settings ([`Error::InvalidConfig`]); divergence
 ///   ([`Error::Diverged`], naming the parameter).
 pub fn fit_episodes<P, F>(
     problem: &P,
@@ -124,7 +125,7 @@ where
 {
     let mut state = empty_state(None);
     state.preset = Some(params.clone());
-    let mut tables = StepTables::new(problem, &step, log, state, 100_000)?;
+    let mut tables = StepTables::new(problem, &step, log, state, MapConfig::default().max_paths)?;
     let start = start_belief(problem, &mut tables)?;
     tape::reset();
     tables.begin_step(0);
@@ -160,20 +161,10 @@ where
     P: LoggedProblem,
     F: LearnerStep<P>,
 {
-    let initial = problem.initial();
-    let total: f64 = initial.iter().map(|(_, w)| *w).sum();
-    if let Some((s, w)) = initial.iter().find(|(_, w)| !(w.is_finite() && *w >= 0.0)) {
-        return Err(Error::InvalidQuery(format!(
-            "the initial belief gives state {s:?} the weight {w}: weights must be finite and ≥ 0"
-        )));
-    }
-    if !(total > 0.0 && total.is_finite()) {
-        return Err(Error::InvalidQuery(
-            "the initial belief has no weight: give its states positive weights".into(),
-        ));
-    }
+    // The belief's own checks: finite, non-negative weights with a positive total.
+    let initial = crate::pomdp::ParticleBelief::from_weighted(problem.initial().to_vec())?;
     let mut out: Vec<(u32, f64)> = Vec::with_capacity(initial.len());
-    for (s, w) in initial {
+    for (s, w) in initial.states().iter().zip(initial.weights()) {
         if *w == 0.0 {
             continue;
         }
@@ -185,8 +176,8 @@ where
         }
         let id = tables.intern(s);
         match out.iter_mut().find(|(i, _)| *i == id) {
-            Some(e) => e.1 += w / total,
-            None => out.push((id, w / total)),
+            Some(e) => e.1 += w,
+            None => out.push((id, *w)),
         }
     }
     Ok(out)

@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::learn::episodes::format::LogValue;
 use crate::learn::episodes::log::{Actions, Episode, EpisodeEnd, LoggedStep};
 use crate::pomdp::{
-    BeliefUpdater, Planner, Pomdp, SimConfig, Termination, run_episode_with_history,
+    BeliefUpdater, ParticleBelief, Planner, Pomdp, SimConfig, Termination, run_episode_with_history,
 };
 use crate::rng::{derive_seed, keys, stream};
 use crate::value::Category;
@@ -78,26 +78,15 @@ where
         });
     }
     let seed = derive_seed(cfg.seed, keys::LOG_EPISODE, i);
-    let initial = problem.initial();
-    let total: f64 = initial.iter().map(|(_, w)| w).sum();
-    if initial.is_empty() || !(total > 0.0 && total.is_finite()) {
-        return Err(Error::InvalidQuery(
-            "the problem has no initial belief to start logged episodes from: give one with \
+    let initial = ParticleBelief::from_weighted(problem.initial().to_vec()).map_err(|e| {
+        Error::InvalidQuery(format!(
+            "the problem's initial belief cannot start logged episodes ({e}): give one with \
              `.initial_belief(..)`"
-                .into(),
-        ));
-    }
+        ))
+    })?;
     let mut rng = stream(seed, u64::MAX, 0);
     let surveyed = rng.random::<f64>() < cfg.seen_share;
-    let mut u = rng.random::<f64>() * total;
-    let mut state = initial[initial.len() - 1].0.clone();
-    for (s, w) in initial {
-        if u < *w {
-            state = s.clone();
-            break;
-        }
-        u -= w;
-    }
+    let mut state = initial.draw(&mut rng).clone();
     let mut steps = Vec::new();
     let mut end = EpisodeEnd::Truncated;
     for t in 0..cfg.max_steps {
